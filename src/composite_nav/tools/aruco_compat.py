@@ -37,14 +37,17 @@ def _parameters():
     params.cornerRefinementWinSize = 5
     params.cornerRefinementMaxIterations = 50
     params.cornerRefinementMinAccuracy = 0.01
+    # a marker inside a dark outline (robot top edge) must not be dropped as "too close"
+    params.minMarkerDistanceRate = 0.01
     return params
 
 
 class MarkerDetector:
     """Detect markers of one dictionary; corners come as (N, 4, 2) float arrays."""
 
-    def __init__(self, dictionary) -> None:
+    def __init__(self, dictionary, refine_edges: bool = True) -> None:
         self._dict = dictionary
+        self.refine_edges = refine_edges
         self._params = _parameters()
         self._det = cv2.aruco.ArucoDetector(dictionary, self._params) if _NEW_API else None
 
@@ -59,8 +62,68 @@ class MarkerDetector:
         if ids is None:
             return out
         for c, i in zip(corners, ids.ravel()):
-            out.setdefault(int(i), np.asarray(c, dtype=np.float64).reshape(4, 2))
+            c = np.asarray(c, dtype=np.float64).reshape(4, 2)
+            if int(i) not in out or abs(cv2.contourArea(c.astype(np.float32))) > \
+                    abs(cv2.contourArea(out[int(i)].astype(np.float32))):
+                out[int(i)] = c
+        if self.refine_edges:
+            out = {i: refine_corners_by_edges(gray, c) for i, c in out.items()}
         return out
+
+
+def refine_corners_by_edges(gray: np.ndarray, corners: np.ndarray, reach: float = 2.5) -> np.ndarray:
+    """Refine a marker's 4 corners by fitting straight lines to its 4 outer edges.
+
+    cornerSubPix looks for saddle points; at the L-shaped outer corners of a marker it
+    is biased by ~0.25 px.  Here every side is sampled across its middle 70 %, the
+    edge is located along the normal at the gradient peak (parabolic interpolation),
+    a line is fitted, and adjacent lines are intersected.  Falls back to the input
+    when a side is too short or the fit is poor.
+    """
+    c = np.asarray(corners, float).reshape(4, 2)
+    img = cv2.GaussianBlur(gray.astype(np.float32), (0, 0), 0.7)
+    centre = c.mean(axis=0)
+    offs = np.arange(-reach, reach + 1e-9, 0.25)
+    lines = []
+    for k in range(4):
+        a, b = c[k], c[(k + 1) % 4]
+        d = b - a
+        length = float(np.linalg.norm(d))
+        if length < 8:
+            return c
+        d /= length
+        n = np.array([-d[1], d[0]])
+        if n.dot((a + b) / 2 - centre) < 0:
+            n = -n                                   # outward normal
+        ts = np.linspace(0.15, 0.85, max(int(length * 0.7), 6))
+        base = a[None, :] + ts[:, None] * (b - a)[None, :]
+        pts = base[:, None, :] + offs[None, :, None] * n[None, None, :]
+        prof = cv2.remap(img, pts[..., 0].astype(np.float32), pts[..., 1].astype(np.float32),
+                         cv2.INTER_LINEAR)
+        grad = np.gradient(prof, axis=1)             # dark inside -> bright outside: positive
+        j = np.clip(np.argmax(grad, axis=1), 1, len(offs) - 2)
+        rows = np.arange(len(ts))
+        g0, g1, g2 = grad[rows, j - 1], grad[rows, j], grad[rows, j + 1]
+        den = g0 - 2 * g1 + g2
+        frac = np.where(np.abs(den) > 1e-9, 0.5 * (g0 - g2) / np.where(den == 0, 1, den), 0.0)
+        good = (g1 > 0.25 * np.max(g1)) & (np.abs(frac) <= 1.0)
+        if good.sum() < 4:
+            return c
+        edge = base[good] + ((offs[j] + frac * 0.25)[good])[:, None] * n[None, :]
+        m = edge.mean(axis=0)
+        _, _, vt = np.linalg.svd(edge - m)
+        normal = vt[1]
+        lines.append((normal, float(normal.dot(m))))
+    out = np.empty((4, 2))
+    for k in range(4):                               # corner k = side k-1 x side k
+        (n1, d1), (n2, d2) = lines[k - 1], lines[k]
+        A = np.vstack([n1, n2])
+        if abs(np.linalg.det(A)) < 1e-6:
+            return c
+        out[k] = np.linalg.solve(A, [d1, d2])
+    if np.max(np.linalg.norm(out - c, axis=1)) > 2.0:
+        return c
+    return out
 
 
 def draw_marker(dictionary, marker_id: int, side_px: int, border_bits: int = 1) -> np.ndarray:
