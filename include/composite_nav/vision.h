@@ -1,0 +1,173 @@
+/**
+ * @file vision.h
+ * @brief Aisle-edge vision (paper Sec. III-A/B, eq. 3-4, 6-10): ROI, adaptive gamma,
+ *        Canny + probabilistic Hough, extreme-slope aisle edges, navigation lines one
+ *        fraction of the aisle width in from each edge, bird's-eye geometry, visual yaw,
+ *        lateral offset and reliability.
+ *
+ * ROS-free (OpenCV + Eigen). Geometry in `base_link` on the floor plane (x forward,
+ * y left; m, rad); pixels in the input image (u right, v down). Signs per
+ * doc/CONVENTIONS.md: yaw = robot heading minus the target direction (positive: the
+ * robot points left of the target); lateral offset positive when the robot is left of
+ * the navigation line.
+ *
+ * Thread safety: a VisionPipeline is not re-entrant; callers serialise process() and
+ * the setters (the nodelet does so under its mutex).
+ */
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "composite_nav/camera_model.h"
+
+namespace composite_nav {
+
+enum class NavLine { Left = 0, Right = 1 };
+/** Which visual yaw feeds the fusion: towards the look-ahead point (commensurable with
+ *  the laser's eq. 5; default) or the paper's eq. 7 (line direction only). */
+enum class YawMode { LookAhead = 0, Line = 1 };
+/** Which reliability is reported in VisionResult::reliability. */
+enum class VisionReliabilityModel { Paper = 0, Improved = 1 };
+
+/**
+ * Tunables of the vision stage. The defaults here mirror cfg/Vision.cfg, which is the
+ * source of truth at run time (the nodelet copies every field from the reconfigure
+ * config; test/python/test_cfg_defaults.py checks that the two agree).
+ */
+struct VisionParams {
+  // Region of interest, as fractions of the image size.
+  double roi_top = 0.20;
+  double roi_bottom = 1.0;
+  double roi_left = 0.0;
+  double roi_right = 1.0;
+  // Adaptive gamma (eq. 3-4), clamped to [gamma_min, gamma_max].
+  bool gamma_enabled = true;
+  double gamma_min = 0.2;
+  double gamma_max = 5.0;
+  int blur_kernel = 5;  ///< Gaussian blur before Canny, odd px; 0 or 1 disables
+  // Canny.
+  double canny_low = 40.0;
+  double canny_high = 120.0;
+  // Probabilistic Hough.
+  double hough_rho = 1.0;        ///< px
+  double hough_theta_deg = 1.0;  ///< deg
+  int hough_threshold = 40;      ///< accumulator votes
+  double hough_min_length = 40;  ///< px
+  double hough_max_gap = 10;     ///< px
+  // Edge sanity filters.
+  double min_angle_deg = 12.0;  ///< segment angle from the image horizontal, lower bound
+  double max_angle_deg = 89.0;  ///< upper bound (vertical posts excluded by slope sign)
+  double side_margin = 0.15;    ///< a left edge's lower end must lie left of (0.5+margin)*width
+  double edge_merge_px = 6.0;   ///< segments this close to the chosen one join its fit
+  double min_aisle_width = 0.5;  ///< m, plausibility of the measured width
+  double max_aisle_width = 2.5;  ///< m
+  // Navigation lines and yaw.
+  double nav_fraction = 1.0 / 3.0;  ///< distance of a nav line from its edge / aisle width
+  NavLine nav_line = NavLine::Left;
+  double lookahead = 1.5;  ///< m, distance of the look-ahead target along the line
+  YawMode yaw_mode = YawMode::LookAhead;
+  // Bird's-eye view used for the width-variance reliability (eq. 8-10).
+  double bev_x_min = 0.8;        ///< m ahead of base_link
+  double bev_x_max = 3.5;        ///< m
+  double bev_y_half = 1.5;       ///< m to each side
+  double bev_resolution = 0.02;  ///< m per BEV pixel
+  double floor_tolerance = 45;   ///< grey levels: |I - floor median| below this is floor
+  // Reliability.
+  VisionReliabilityModel reliability_model = VisionReliabilityModel::Improved;
+  double d_min = 0.0004;   ///< m^2, width variance at or below which R_paper = 1
+  double d_max = 0.02;     ///< m^2, width variance at or above which R_paper = 0
+  double saturation_level = 250;  ///< grey level counted as saturated
+  double saturation_max = 0.25;   ///< saturated ROI fraction at which R_sat = 0
+  double parallel_sigma_deg = 4.0;  ///< edge-parallelism scale of the improved cue
+
+  /** Throws std::invalid_argument naming the first bad field. */
+  void validate() const;
+};
+
+/** Per-stage wall time of the last process() call, ms (for the benchmark). */
+struct VisionTimings {
+  double preprocess = 0, gamma = 0, canny = 0, hough = 0, select = 0, reliability = 0, total = 0;
+};
+
+/** A floor line in base_link: a point and a unit direction pointing forward (+x). */
+struct FloorLine {
+  Eigen::Vector2d point = Eigen::Vector2d::Zero();
+  Eigen::Vector2d dir = Eigen::Vector2d::UnitX();
+};
+
+/** Result of one frame. When valid is false, reason names the cause and the geometric
+ *  fields hold whatever was measured before the failure (NaN where nothing was). */
+struct VisionResult {
+  bool valid = false;
+  std::string reason = "not_processed";
+  NavLine nav_line = NavLine::Left;
+  double yaw = NAN;            ///< the yaw selected by yaw_mode, rad
+  double yaw_line = NAN;       ///< eq. 7 heading error w.r.t. the line direction, rad
+  double yaw_lookahead = NAN;  ///< heading error towards the look-ahead point, rad
+  double lateral_offset = NAN;  ///< m, + robot left of the nav line
+  double aisle_width = NAN;     ///< m
+  double reliability = 0;        ///< the one selected by reliability_model
+  double reliability_paper = 0;  ///< eq. 8-10, sign fixed
+  double reliability_improved = 0;
+  double width_variance = NAN;      ///< D_V, m^2
+  double saturated_fraction = NAN;  ///< of ROI pixels before gamma
+  double edge_parallelism = NAN;    ///< rad
+  double edge_residual = NAN;       ///< px
+  double gamma = NAN;
+  double roi_mean = NAN;  ///< mean grey level of the ROI before gamma
+  int n_lines = 0;        ///< segments that passed the filters
+  std::vector<cv::Vec4f> segments;  ///< all Hough segments (full-image px)
+  cv::Vec4f left_edge{0, 0, 0, 0}, right_edge{0, 0, 0, 0};  ///< u1 v1 u2 v2
+  cv::Vec4f left_nav{0, 0, 0, 0}, right_nav{0, 0, 0, 0};
+  bool has_left_edge = false, has_right_edge = false;
+  FloorLine left_edge_floor, right_edge_floor, nav_floor;
+  cv::Rect roi;
+  VisionTimings timings;
+};
+
+/** gamma = lg(0.5) / lg(mean / 255) (eq. 4), clamped to [gmin, gmax]; 1 for degenerate means. */
+double adaptiveGamma(double mean, double gmin = 0.0, double gmax = 1e9);
+/** 256-entry LUT of 255 * (i/255)^gamma (eq. 3 with k = 255). */
+cv::Mat gammaLut(double gamma);
+/** Paper's normalisation with the sign fixed: clamp((x_max - x) / (x_max - x_min), 0, 1). */
+double normalizeDecreasing(double x, double x_min, double x_max);
+
+/** The whole per-frame pipeline. */
+class VisionPipeline {
+ public:
+  VisionPipeline(const VisionParams& params, const CameraModel& camera);
+
+  /** Validates and replaces the parameters; takes effect on the next frame. */
+  void setParams(const VisionParams& params);
+  /** Validates and replaces the camera; also resets the homography to the one it implies. */
+  void setCamera(const CameraModel& camera);
+  /** Uses a measured floor homography (floor base_link -> image px) instead of the mounting. */
+  void setHomography(const Eigen::Matrix3d& H_img_from_floor);
+
+  const VisionParams& params() const { return params_; }
+  const CameraModel& camera() const { return camera_; }
+  const Eigen::Matrix3d& homography() const { return H_img_from_floor_; }
+
+  /**
+   * Processes one frame: 8-bit, 1 or 3 channels (BGR), size equal to the camera's.
+   * Never throws for image content; throws std::invalid_argument for a wrong type or size.
+   */
+  VisionResult process(const cv::Mat& image);
+
+  /** Debug overlay: ROI, all Hough segments, chosen edges, nav lines and the numbers. */
+  cv::Mat renderOverlay(const cv::Mat& image, const VisionResult& result) const;
+
+ private:
+  VisionParams params_;
+  CameraModel camera_;
+  Eigen::Matrix3d H_img_from_floor_;
+  Eigen::Matrix3d H_floor_from_img_;
+  // Scratch buffers reused across frames (no allocation per frame after the first).
+  cv::Mat gray_, roi_gamma_, blurred_, edges_, bev_;
+};
+
+}  // namespace composite_nav

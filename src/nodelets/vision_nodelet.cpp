@@ -1,0 +1,288 @@
+// Vision nodelet: image + camera_info in, composite_nav/AisleObservation out, debug
+// overlay only while someone subscribes. All work is in composite_nav::VisionPipeline;
+// this file converts messages, checks input, and guards the pipeline with a mutex.
+#include <composite_nav/AisleObservation.h>
+#include <composite_nav/VisionConfig.h>
+#include <cv_bridge/cv_bridge.h>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <diagnostic_updater/publisher.h>
+#include <dynamic_reconfigure/server.h>
+#include <image_transport/image_transport.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <sensor_msgs/image_encodings.h>
+
+#include <memory>
+#include <mutex>
+
+#include "composite_nav/ros/conversions.h"
+#include "composite_nav/vision.h"
+
+namespace composite_nav {
+
+namespace {
+// The one mapping from the reconfigure config (cfg/Vision.cfg, the source of truth) to
+// the core structs.
+VisionParams paramsFromConfig(const VisionConfig& c) {
+  VisionParams p;
+  p.roi_top = c.roi_top;
+  p.roi_bottom = c.roi_bottom;
+  p.roi_left = c.roi_left;
+  p.roi_right = c.roi_right;
+  p.gamma_enabled = c.gamma_enabled;
+  p.gamma_min = c.gamma_min;
+  p.gamma_max = c.gamma_max;
+  p.blur_kernel = c.blur_kernel;
+  p.canny_low = c.canny_low;
+  p.canny_high = c.canny_high;
+  p.hough_rho = c.hough_rho;
+  p.hough_theta_deg = c.hough_theta_deg;
+  p.hough_threshold = c.hough_threshold;
+  p.hough_min_length = c.hough_min_length;
+  p.hough_max_gap = c.hough_max_gap;
+  p.min_angle_deg = c.min_angle_deg;
+  p.max_angle_deg = c.max_angle_deg;
+  p.side_margin = c.side_margin;
+  p.edge_merge_px = c.edge_merge_px;
+  p.min_aisle_width = c.min_aisle_width;
+  p.max_aisle_width = c.max_aisle_width;
+  p.nav_line = static_cast<NavLine>(c.nav_line);
+  p.nav_fraction = c.nav_fraction;
+  p.lookahead = c.lookahead;
+  p.yaw_mode = static_cast<YawMode>(c.yaw_mode);
+  p.bev_x_min = c.bev_x_min;
+  p.bev_x_max = c.bev_x_max;
+  p.bev_y_half = c.bev_y_half;
+  p.bev_resolution = c.bev_resolution;
+  p.floor_tolerance = c.floor_tolerance;
+  p.reliability_model = static_cast<VisionReliabilityModel>(c.reliability_model);
+  p.d_min = c.d_min;
+  p.d_max = c.d_max;
+  p.saturation_level = c.saturation_level;
+  p.saturation_max = c.saturation_max;
+  p.parallel_sigma_deg = c.parallel_sigma_deg;
+  return p;
+}
+
+void mountingFromConfig(const VisionConfig& c, CameraModel* cam) {
+  cam->cam_x = c.cam_x;
+  cam->cam_y = c.cam_y;
+  cam->cam_z = c.cam_z;
+  cam->cam_pitch = c.cam_pitch;
+  cam->cam_roll = c.cam_roll;
+}
+}  // namespace
+
+class VisionNodelet : public nodelet::Nodelet {
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    pnh.param<std::string>("base_frame", base_frame_, "base_link");
+    std::vector<double> H;
+    if (pnh.getParam("H_img_from_floor", H)) {
+      if (H.size() != 9) {
+        NODELET_ERROR("~H_img_from_floor must have 9 entries (row-major 3x3), got %zu: ignored", H.size());
+      } else {
+        for (int i = 0; i < 9; ++i) H_given_(i / 3, i % 3) = H[i];
+        have_H_ = true;
+      }
+    }
+    pipeline_ = std::make_unique<VisionPipeline>(VisionParams{}, camera_);
+
+    it_ = std::make_unique<image_transport::ImageTransport>(nh);
+    obs_pub_ = nh.advertise<AisleObservation>("aisle_observation", 10);
+    debug_pub_ = it_->advertise("vision_debug", 1);
+
+    diag_.setHardwareID("composite_nav_vision");
+    diag_.add("vision", this, &VisionNodelet::diagnose);
+    diag_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { diag_.update(); });
+
+    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<VisionConfig>>(reconfigure_mutex_, pnh);
+    reconfigure_->setCallback([this](VisionConfig& c, uint32_t level) { onReconfigure(c, level); });
+
+    info_sub_ = nh.subscribe("camera_info", 5, &VisionNodelet::onCameraInfo, this);
+    image_sub_ = it_->subscribe("image", 5, &VisionNodelet::onImage, this);
+  }
+
+  void onReconfigure(VisionConfig& config, uint32_t /*level*/) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      const VisionParams p = paramsFromConfig(config);
+      CameraModel cam = camera_;
+      mountingFromConfig(config, &cam);
+      cam.validate();
+      pipeline_->setParams(p);
+      camera_ = cam;
+      use_mounting_ = config.use_mounting;
+      applyCamera();
+      ++reconfigure_count_;
+    } catch (const std::exception& e) {
+      // Rejected, not clamped: the previous parameters stay in force.
+      NODELET_ERROR("vision reconfigure rejected, keeping previous parameters: %s", e.what());
+    }
+  }
+
+  // Called with mutex_ held.
+  void applyCamera() {
+    pipeline_->setCamera(camera_);
+    if (!use_mounting_) {
+      if (have_H_)
+        pipeline_->setHomography(H_given_);
+      else
+        NODELET_WARN_THROTTLE(10, "use_mounting is false but ~H_img_from_floor is not set: using the mounting");
+    }
+  }
+
+  void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg) {
+    const std::string problem = ros_conv::checkCameraInfo(*msg);
+    if (!problem.empty()) {
+      NODELET_ERROR_THROTTLE(5, "dropping camera_info: %s", problem.c_str());
+      ++dropped_;
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    CameraModel cam = camera_;
+    ros_conv::applyCameraInfo(*msg, &cam);
+    if (cam.fx == camera_.fx && cam.fy == camera_.fy && cam.cx == camera_.cx && cam.cy == camera_.cy &&
+        cam.width == camera_.width && cam.height == camera_.height && have_info_)
+      return;
+    try {
+      cam.validate();
+      camera_ = cam;
+      applyCamera();
+      have_info_ = true;
+    } catch (const std::exception& e) {
+      NODELET_ERROR_THROTTLE(5, "dropping camera_info: %s", e.what());
+    }
+  }
+
+  void onImage(const sensor_msgs::ImageConstPtr& msg) {
+    const std::string problem = ros_conv::checkImage(*msg);
+    if (!problem.empty()) {
+      NODELET_ERROR_THROTTLE(5, "dropping image: %s", problem.c_str());
+      ++dropped_;
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!have_info_) {
+      NODELET_WARN_THROTTLE(5, "no valid camera_info yet: dropping image");
+      ++dropped_;
+      return;
+    }
+    if (!last_stamp_.isZero() && msg->header.stamp < last_stamp_) {
+      NODELET_ERROR_THROTTLE(5, "dropping image: stamp %.3f is older than the last one %.3f",
+                             msg->header.stamp.toSec(), last_stamp_.toSec());
+      ++dropped_;
+      return;
+    }
+    if (static_cast<int>(msg->width) != camera_.width || static_cast<int>(msg->height) != camera_.height) {
+      NODELET_ERROR_THROTTLE(5, "dropping image: %ux%u does not match camera_info %dx%d", msg->width, msg->height,
+                             camera_.width, camera_.height);
+      ++dropped_;
+      return;
+    }
+    cv_bridge::CvImageConstPtr cv;
+    try {
+      namespace enc = sensor_msgs::image_encodings;
+      // mono8 and bgr8 are shared without a copy; the others are converted once.
+      const std::string target = msg->encoding == enc::MONO8 ? enc::MONO8 : enc::BGR8;
+      cv = cv_bridge::toCvShare(msg, target);
+    } catch (const std::exception& e) {
+      NODELET_ERROR_THROTTLE(5, "dropping image: conversion failed: %s", e.what());
+      ++dropped_;
+      return;
+    }
+    VisionResult r;
+    try {
+      r = pipeline_->process(cv->image);
+    } catch (const std::exception& e) {
+      NODELET_ERROR_THROTTLE(5, "dropping image: %s", e.what());
+      ++dropped_;
+      return;
+    }
+    last_stamp_ = msg->header.stamp;
+    ++processed_;
+    if (r.valid) ++valid_;
+    last_reason_ = r.reason;
+    last_reliability_ = r.reliability;
+
+    auto obs = boost::make_shared<AisleObservation>();
+    obs->header.stamp = msg->header.stamp;
+    obs->header.frame_id = base_frame_;
+    obs->valid = r.valid;
+    obs->reason = r.reason;
+    obs->nav_line = static_cast<uint8_t>(r.nav_line);
+    obs->yaw = r.yaw;
+    obs->yaw_line = r.yaw_line;
+    obs->yaw_lookahead = r.yaw_lookahead;
+    obs->lateral_offset = r.lateral_offset;
+    obs->aisle_width = r.aisle_width;
+    obs->reliability = r.reliability;
+    obs->reliability_paper = r.reliability_paper;
+    obs->reliability_improved = r.reliability_improved;
+    obs->width_variance = r.width_variance;
+    obs->saturated_fraction = r.saturated_fraction;
+    obs->edge_parallelism = r.edge_parallelism;
+    obs->edge_residual = r.edge_residual;
+    obs->gamma = r.gamma;
+    obs->n_lines = static_cast<uint32_t>(r.n_lines);
+    for (int i = 0; i < 4; ++i) {
+      obs->left_edge[i] = r.left_edge[i];
+      obs->right_edge[i] = r.right_edge[i];
+      obs->left_nav[i] = r.left_nav[i];
+      obs->right_nav[i] = r.right_nav[i];
+    }
+    obs_pub_.publish(obs);
+
+    if (debug_pub_.getNumSubscribers() > 0) {
+      cv_bridge::CvImage out(msg->header, sensor_msgs::image_encodings::BGR8, pipeline_->renderOverlay(cv->image, r));
+      debug_pub_.publish(out.toImageMsg());
+    }
+  }
+
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double valid_frac = processed_ ? static_cast<double>(valid_) / processed_ : 0.0;
+    if (!have_info_)
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "waiting for camera_info");
+    else if (processed_ == 0)
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "no images processed");
+    else if (last_reason_ != "ok")
+      stat.summary(diagnostic_msgs::DiagnosticStatus::WARN, "last frame invalid: " + last_reason_);
+    else
+      stat.summary(diagnostic_msgs::DiagnosticStatus::OK, "tracking aisle edges");
+    stat.add("frames processed", processed_);
+    stat.add("frames valid", valid_);
+    stat.add("valid fraction", valid_frac);
+    stat.add("messages dropped", dropped_);
+    stat.add("last reliability", last_reliability_);
+    stat.add("reconfigures applied", reconfigure_count_);
+  }
+
+  std::mutex mutex_;  // guards the pipeline, camera_ and the counters
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<VisionPipeline> pipeline_;
+  CameraModel camera_;
+  Eigen::Matrix3d H_given_ = Eigen::Matrix3d::Identity();
+  bool have_H_ = false, use_mounting_ = true, have_info_ = false;
+  std::string base_frame_;
+  ros::Time last_stamp_;
+  std::string last_reason_ = "none";
+  double last_reliability_ = 0.0;
+  uint64_t processed_ = 0, valid_ = 0, dropped_ = 0, reconfigure_count_ = 0;
+
+  std::unique_ptr<image_transport::ImageTransport> it_;
+  image_transport::Subscriber image_sub_;
+  image_transport::Publisher debug_pub_;
+  ros::Subscriber info_sub_;
+  ros::Publisher obs_pub_;
+  diagnostic_updater::Updater diag_;
+  ros::Timer diag_timer_;
+  std::unique_ptr<dynamic_reconfigure::Server<VisionConfig>> reconfigure_;
+};
+
+}  // namespace composite_nav
+
+PLUGINLIB_EXPORT_CLASS(composite_nav::VisionNodelet, nodelet::Nodelet)
