@@ -112,14 +112,21 @@ def _paint(canvas: np.ndarray, view: PinholeView, layers: Sequence[Layer], S: np
         M = S @ layer_homography(view, layer) @ _tex_to_layer(tex, layer.m_per_px)
         h, w = tex.shape[:2]
         corners = np.array([[0, 0, 1], [w - 1, 0, 1], [w - 1, h - 1, 1], [0, h - 1, 1]], float) @ M.T
-        if (corners[:, 2] <= 0).any():
-            raise ValueError("a layer reaches behind the camera")
+        if (corners[:, 2] <= 0).all():
+            continue                                    # entirely behind the camera
         warped = cv2.warpPerspective(tex.astype(np.float32), M, (Wc, Hc), flags=cv2.INTER_LINEAR,
                                      borderMode=cv2.BORDER_CONSTANT, borderValue=0)
         mask = cv2.warpPerspective(np.ones((h, w), np.float32), M, (Wc, Hc), flags=cv2.INTER_LINEAR,
-                                   borderMode=cv2.BORDER_CONSTANT, borderValue=0)[:, :, None]
+                                   borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        if (corners[:, 2] <= 0).any():
+            # the plane crosses the horizon: keep only pixels whose ray meets it in front
+            # (third row of M^-1 p is 1/depth there)
+            a, b, c = np.linalg.inv(M)[2]
+            yy, xx = np.mgrid[0:Hc, 0:Wc].astype(np.float32)
+            mask = mask * ((a * xx + b * yy + c) > 0)
+        mask = mask[:, :, None]
         canvas = canvas * (1.0 - mask) + warped * mask
-    return canvas
+    return canvas.astype(np.float32)
 
 
 def _supersample(ss: int, u0: int = 0, v0: int = 0) -> np.ndarray:

@@ -64,8 +64,10 @@ def find_board(gray: np.ndarray, pattern: Tuple[int, int]) -> Optional[np.ndarra
         return None
     corners = corners.reshape(-1, 2)
     # search window: under half the smallest spacing between neighbouring corners
-    spacing = np.min(np.linalg.norm(np.diff(corners.reshape(pattern[1], pattern[0], 2), axis=1), axis=2))
-    win = int(np.clip(spacing * 0.4, 2, 11))
+    grid = corners.reshape(pattern[1], pattern[0], 2)
+    spacing = min(np.linalg.norm(np.diff(grid, axis=a), axis=2).min() for a in (0, 1)
+                  if grid.shape[a] > 1)
+    win = int(np.clip(spacing * 0.35, 2, 11))
     crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-3)
     refined = cv2.cornerSubPix(gray, corners.reshape(-1, 1, 2).astype(np.float32), (win, win), (-1, -1), crit)
     return refined.reshape(-1, 2)

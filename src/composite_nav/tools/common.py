@@ -88,6 +88,16 @@ def write_yaml(path: "os.PathLike[str] | str", data: Dict, header: str = "") -> 
             yaml.safe_dump(data, f, default_flow_style=None, sort_keys=False)
 
 
+def write_png(path: "os.PathLike[str] | str", image) -> None:
+    """Encode as PNG and write to ``path`` (any name: the temp names of AtomicOutputs)."""
+    import cv2
+    ok, buf = cv2.imencode(".png", image)
+    if not ok:
+        raise OutputError(f"cannot encode an image for {path}")
+    with open(path, "wb") as f:
+        f.write(buf.tobytes())
+
+
 def parse_int_pair(text: str, name: str = "value") -> Tuple[int, int]:
     """``'9x6'`` -> (9, 6)."""
     try:

@@ -92,6 +92,9 @@ def open_source(path: "os.PathLike[str] | str", topic: Optional[str] = None,
         return FrameSource(gen_folder(), len(files), f"{len(files)} images in {p}")
     if not p.exists():
         raise InputError(f"no such file or folder: {p}")
+    if p.suffix.lower() in IMAGE_EXTS:
+        t0 = time_from_name(p) if names_as_time else 0.0
+        return FrameSource(iter([(t0, p.name, read_image(p))]), 1, f"image {p}")
     if p.suffix.lower() == ".bag":
         if not topic:
             raise UsageError("a bag input needs --topic")
@@ -102,7 +105,7 @@ def open_source(path: "os.PathLike[str] | str", topic: Optional[str] = None,
                            (n + step - 1) // step, f"{n} messages of {topic} in {p}")
     if p.suffix.lower() in VIDEO_EXTS:
         return _video_source(p, rate, step)
-    raise InputError(f"{p}: expected an image folder, a video ({', '.join(sorted(VIDEO_EXTS))}) or a .bag")
+    raise InputError(f"{p}: expected an image, an image folder, a video ({', '.join(sorted(VIDEO_EXTS))}) or a .bag")
 
 
 def _video_source(p: Path, rate: Optional[float], step: int) -> FrameSource:
