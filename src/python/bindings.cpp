@@ -12,6 +12,14 @@
 namespace py = pybind11;
 using namespace composite_nav;
 
+// Components that live in their own binding file register themselves here.
+#ifdef CN_HAVE_LOCALIZER
+void bindLocalizer(pybind11::module_& m);
+#endif
+#ifdef CN_HAVE_CONTROL
+void bindControl(pybind11::module_& m);
+#endif
+
 namespace {
 
 // Copies a uint8 HxW or HxWx3 array into a cv::Mat (the copy keeps the data alive
@@ -201,4 +209,11 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("dominant", &FusedYaw::dominant);
   m.def("fuse_eq13", &fuseEq13);
   m.def("fuse_yaw", &fuseYaw, py::arg("vision"), py::arg("laser"), py::arg("now"), py::arg("params"));
+
+#ifdef CN_HAVE_LOCALIZER
+  bindLocalizer(m);
+#endif
+#ifdef CN_HAVE_CONTROL
+  bindControl(m);
+#endif
 }
