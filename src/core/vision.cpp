@@ -181,16 +181,16 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
 
   // --- ROI and grey ---------------------------------------------------------------
   auto t0 = Clock::now();
-  if (image.channels() == 3)
-    cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
-  else
-    gray_ = image;
+  // Never assign the caller's image to a member buffer: a later cvtColor into that
+  // buffer would write through into the caller's (possibly freed) memory.
+  if (image.channels() == 3) cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
+  const cv::Mat gray = image.channels() == 3 ? gray_ : image;
   const int x0 = static_cast<int>(std::floor(P.roi_left * image.cols));
   const int x1 = static_cast<int>(std::ceil(P.roi_right * image.cols));
   const int y0 = static_cast<int>(std::floor(P.roi_top * image.rows));
   const int y1 = static_cast<int>(std::ceil(P.roi_bottom * image.rows));
   r.roi = cv::Rect(x0, y0, std::max(1, x1 - x0), std::max(1, y1 - y0)) & cv::Rect(0, 0, image.cols, image.rows);
-  const cv::Mat roi = gray_(r.roi);
+  const cv::Mat roi = gray(r.roi);
   r.roi_mean = cv::mean(roi)[0];
   {
     cv::Mat sat;
@@ -210,11 +210,8 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
 
   // --- Canny + Hough ---------------------------------------------------------------
   t0 = Clock::now();
-  if (P.blur_kernel > 1)
-    cv::GaussianBlur(roi_gamma_, blurred_, cv::Size(P.blur_kernel, P.blur_kernel), 0);
-  else
-    blurred_ = roi_gamma_;
-  cv::Canny(blurred_, edges_, P.canny_low, P.canny_high);
+  if (P.blur_kernel > 1) cv::GaussianBlur(roi_gamma_, blurred_, cv::Size(P.blur_kernel, P.blur_kernel), 0);
+  cv::Canny(P.blur_kernel > 1 ? blurred_ : roi_gamma_, edges_, P.canny_low, P.canny_high);
   r.timings.canny = msSince(t0);
   t0 = Clock::now();
   std::vector<cv::Vec4i> lines;

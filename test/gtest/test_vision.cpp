@@ -197,3 +197,21 @@ TEST(Vision, GivenHomographyEqualsMounting) {
   EXPECT_NEAR(ra.yaw, rb.yaw, 1e-9);
   EXPECT_NEAR(ra.lateral_offset, rb.lateral_offset, 1e-9);
 }
+
+TEST(Vision, NeverWritesIntoTheCallersImage) {
+  // Regression: a mono frame used to be kept as the grey buffer, so the next BGR frame's
+  // colour conversion wrote into the caller's (by then freed) mono data (a segfault in
+  // the nodelet under rostest).
+  CameraModel cam;
+  VisionPipeline pipe(VisionParams{}, cam);
+  SyntheticAisle a;
+  const cv::Mat bgr = renderSyntheticAisle(cam, a);
+  cv::Mat mono;
+  cv::cvtColor(bgr, mono, cv::COLOR_BGR2GRAY);
+  mono.setTo(cv::Scalar(7), mono > 200);  // make it differ from the BGR frame's grey
+  const cv::Mat mono_copy = mono.clone();
+  pipe.process(mono);
+  a.robot_y = -0.1;
+  pipe.process(renderSyntheticAisle(cam, a));
+  EXPECT_EQ(cv::norm(mono, mono_copy, cv::NORM_INF), 0.0);
+}

@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Runs every test tier against a built tree: gtest + rostest (catkin run_tests), pytest.
+# Prints one summary line "N passed, N failed" and exits non-zero on any failure.
+set -eo pipefail
+BUILD="${1:?usage: run_tests.sh BUILD_DIR}"
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+VENV="$ROOT/.venv"
+export PATH="/usr/bin:$PATH"
+export ROS_HOME="$BUILD/ros_home"
+export CN_BAG_DIR="$BUILD/bags"
+mkdir -p "$ROS_HOME" "$CN_BAG_DIR"
+set +u
+# shellcheck disable=SC1091
+source "$BUILD/devel/setup.bash"
+set -u
+RESULTS="$BUILD/test_results"
+rm -rf "$RESULTS"
+mkdir -p "$RESULTS/composite_nav"
+
+echo "[test] fixtures: generating test bags in $CN_BAG_DIR (cached)"
+"$ROOT/scripts/make_test_bags.sh" "$CN_BAG_DIR"
+
+echo "[test] gtest + rostest"
+make --no-print-directory -C "$BUILD" -j1 run_tests >"$BUILD/run_tests.log" 2>&1 || true
+
+echo "[test] pytest"
+"$VENV/bin/python" -m pytest "$ROOT/test/python" -q -p no:cacheprovider \
+  --junitxml="$RESULTS/composite_nav/pytest.xml" >"$BUILD/pytest.log" 2>&1 || true
+tail -n 3 "$BUILD/pytest.log" | sed 's/^/[pytest] /'
+
+/usr/bin/python3 "$ROOT/scripts/test_summary.py" "$RESULTS" \
+  --expect gtest-test_vision --expect gtest-test_fusion --expect pytest \
+  --expect-glob 'rostest-*' --logs "$BUILD/run_tests.log" "$BUILD/pytest.log"

@@ -1,0 +1,210 @@
+#!/usr/bin/python3
+"""Generic rostest checker for composite_nav: every tolerance is a launch parameter.
+
+Parameters (private):
+  ~truth_topic   nav_msgs/Odometry ground truth in map (default /ground_truth/odom)
+  ~line          [x0, y0, x1, y1] expected centre of the aisle (map) the run follows;
+                 the navigation lines are derived with ~aisle_width and ~nav_fraction
+  ~aisle_width, ~nav_fraction (1/3), ~lookahead (1.5)
+  ~duration      sim seconds to observe after the first truth message
+  ~wall_timeout  wall seconds before giving up (default 120)
+  ~checks        list of dicts, each with a `kind`:
+    aisle:       {topic, max_yaw_rmse_deg, max_lateral_rmse, min_valid_fraction, min_messages,
+                  min_messages_after (sim s; messages must keep arriving after this time)}
+    pose:        {topic (PoseWithCovarianceStamped), max_position_rmse, max_cross_track_rmse, min_messages}
+    tf_rate:     {parent, child, min_rate}
+    reconfigure: {server, param, value, at (sim s after start), topic, field, expect}
+                 sets a dynamic_reconfigure parameter mid-run and requires `field` of
+                 messages on `topic` to equal `expect` afterwards
+"""
+import math
+import sys
+import threading
+import time
+import unittest
+
+import rospy
+import rostest
+
+from nav_msgs.msg import Odometry
+
+
+def yaw_of(q):
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def wrap(a):
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+class Truth:
+    """Ground-truth buffer with nearest-stamp lookup."""
+
+    def __init__(self):
+        self.t, self.pose = [], []
+        self.lock = threading.Lock()
+
+    def add(self, msg):
+        p = msg.pose.pose
+        with self.lock:
+            self.t.append(msg.header.stamp.to_sec())
+            self.pose.append((p.position.x, p.position.y, yaw_of(p.orientation)))
+
+    def at(self, t, tol=0.02):
+        import bisect
+        with self.lock:
+            if not self.t:
+                return None
+            i = bisect.bisect_left(self.t, t)
+            best = None
+            for j in (i - 1, i):
+                if 0 <= j < len(self.t) and (best is None or abs(self.t[j] - t) < abs(self.t[best] - t)):
+                    best = j
+            if best is None or abs(self.t[best] - t) > tol:
+                return None
+            return self.pose[best]
+
+
+class Line:
+    def __init__(self, x0, y0, x1, y1):
+        self.p = (x0, y0)
+        n = math.hypot(x1 - x0, y1 - y0)
+        self.d = ((x1 - x0) / n, (y1 - y0) / n)
+        self.yaw = math.atan2(self.d[1], self.d[0])
+
+    def offset(self, x, y):
+        """Signed distance of (x, y) from the line, + left."""
+        return self.d[0] * (y - self.p[1]) - self.d[1] * (x - self.p[0])
+
+
+def rms(v):
+    return math.sqrt(sum(e * e for e in v) / len(v)) if v else float("nan")
+
+
+class Checker(unittest.TestCase):
+    def test_checks(self):
+        truth = Truth()
+        line = Line(*rospy.get_param("~line", [0.0, 0.0, 1.0, 0.0]))
+        width = rospy.get_param("~aisle_width", 1.2)
+        frac = rospy.get_param("~nav_fraction", 1.0 / 3.0)
+        duration = rospy.get_param("~duration", 15.0)
+        wall_timeout = rospy.get_param("~wall_timeout", 120.0)
+        checks = rospy.get_param("~checks")
+        self.assertTrue(checks, "~checks is empty")
+        rospy.Subscriber(rospy.get_param("~truth_topic", "/ground_truth/odom"), Odometry, truth.add, queue_size=1000)
+
+        state = []
+        for c in checks:
+            kind = c["kind"]
+            s = {"cfg": c, "msgs": []}
+            if kind == "aisle":
+                from composite_nav.msg import AisleObservation
+                rospy.Subscriber(c["topic"], AisleObservation, lambda m, s=s: s["msgs"].append(m), queue_size=1000)
+            elif kind == "pose":
+                from geometry_msgs.msg import PoseWithCovarianceStamped
+                rospy.Subscriber(c["topic"], PoseWithCovarianceStamped, lambda m, s=s: s["msgs"].append(m),
+                                 queue_size=1000)
+            elif kind == "tf_rate":
+                from tf2_msgs.msg import TFMessage
+
+                def on_tf(m, s=s, c=c):
+                    for tr in m.transforms:
+                        if tr.header.frame_id.lstrip("/") == c["parent"] and tr.child_frame_id.lstrip("/") == c["child"]:
+                            s["msgs"].append(tr.header.stamp.to_sec())
+                rospy.Subscriber("/tf", TFMessage, on_tf, queue_size=1000)
+            elif kind == "reconfigure":
+                import roslib.message
+                import rostopic
+                s["done"] = False
+                s["after"] = []
+                typ = rostopic.get_topic_type(c["topic"], blocking=False)[0]
+                cls = roslib.message.get_message_class(typ) if typ else None
+                if cls is None:
+                    from composite_nav.msg import AisleObservation as cls  # the usual target
+                rospy.Subscriber(c["topic"], cls, lambda m, s=s: s["msgs"].append(m), queue_size=1000)
+            else:
+                self.fail("unknown check kind %r" % kind)
+            state.append(s)
+
+        # Wait for the run: sim time from the first truth message.
+        wall0 = time.time()
+        t_first = None
+        while not rospy.is_shutdown() and time.time() - wall0 < wall_timeout:
+            if truth.t and t_first is None:
+                t_first = truth.t[0]
+            if t_first is not None:
+                now = truth.t[-1]
+                for s in state:
+                    c = s["cfg"]
+                    if c["kind"] == "reconfigure" and not s["done"] and now - t_first >= c["at"]:
+                        from dynamic_reconfigure.client import Client
+                        Client(c["server"], timeout=10).update_configuration({c["param"]: c["value"]})
+                        s["done"] = True
+                        s["t_set"] = now
+                if now - t_first >= duration:
+                    break
+            time.sleep(0.05)
+        self.assertIsNotNone(t_first, "no ground truth received")
+
+        for s in state:
+            c, msgs = s["cfg"], s["msgs"]
+            kind = c["kind"]
+            if kind == "aisle":
+                self.assertGreaterEqual(len(msgs), c.get("min_messages", 1), "too few %s" % c["topic"])
+                valid = [m for m in msgs if m.valid]
+                frac_valid = len(valid) / float(len(msgs))
+                yaw_err, lat_err = [], []
+                for m in valid:
+                    g = truth.at(m.header.stamp.to_sec())
+                    if g is None:
+                        continue
+                    edge = width / 2.0 if m.nav_line == 0 else -width / 2.0
+                    line_off = edge - frac * width if m.nav_line == 0 else edge + frac * width
+                    yaw_err.append(wrap(m.yaw_line - wrap(g[2] - line.yaw)))
+                    lat_err.append(m.lateral_offset - (line.offset(g[0], g[1]) - line_off))
+                yrms, lrms = math.degrees(rms(yaw_err)), rms(lat_err)
+                worst = sorted(range(len(yaw_err)), key=lambda i: -abs(yaw_err[i]))[:3]
+                rospy.loginfo("aisle worst yaw errors (deg): %s", [round(math.degrees(yaw_err[i]), 3) for i in worst])
+                rospy.loginfo("aisle %s: %d msgs, valid %.3f, yaw RMSE %.3f deg, lateral RMSE %.4f m",
+                              c["topic"], len(msgs), frac_valid, yrms, lrms)
+                self.assertGreater(len(yaw_err), 0, "no observation matched the ground truth")
+                self.assertGreaterEqual(frac_valid, c.get("min_valid_fraction", 0.0))
+                self.assertLessEqual(yrms, c["max_yaw_rmse_deg"])
+                self.assertLessEqual(lrms, c["max_lateral_rmse"])
+                if "min_messages_after" in c:
+                    late = [m for m in msgs if m.header.stamp.to_sec() - t_first > c["min_messages_after"]]
+                    self.assertGreater(len(late), 0, "observations stopped before %.1f s" % c["min_messages_after"])
+            elif kind == "pose":
+                self.assertGreaterEqual(len(msgs), c.get("min_messages", 1), "too few %s" % c["topic"])
+                pos_err, ct_err = [], []
+                for m in msgs:
+                    g = truth.at(m.header.stamp.to_sec(), tol=0.05)
+                    if g is None:
+                        continue
+                    p = m.pose.pose.position
+                    pos_err.append(math.hypot(p.x - g[0], p.y - g[1]))
+                    ct_err.append(line.offset(p.x, p.y) - line.offset(g[0], g[1]))
+                rospy.loginfo("pose %s: %d msgs, position RMSE %.4f m, cross-track RMSE %.4f m",
+                              c["topic"], len(msgs), rms(pos_err), rms(ct_err))
+                self.assertGreater(len(pos_err), 0, "no pose matched the ground truth")
+                self.assertLessEqual(rms(pos_err), c["max_position_rmse"])
+                self.assertLessEqual(rms(ct_err), c["max_cross_track_rmse"])
+            elif kind == "tf_rate":
+                span = (max(msgs) - min(msgs)) if len(msgs) > 1 else 0.0
+                rate = (len(msgs) - 1) / span if span > 0 else 0.0
+                rospy.loginfo("tf %s->%s: %d transforms, %.1f Hz", c["parent"], c["child"], len(msgs), rate)
+                self.assertGreaterEqual(rate, c["min_rate"])
+            elif kind == "reconfigure":
+                self.assertTrue(s["done"], "reconfigure was never sent")
+                # Allow 1 s for the change to reach the next frames.
+                after = [m for m in msgs if m.header.stamp.to_sec() > s["t_set"] + 1.0]
+                self.assertTrue(after, "no %s messages after the reconfigure" % c["topic"])
+                got = [getattr(m, c["field"]) for m in after]
+                rospy.loginfo("reconfigure %s=%s: %d msgs after, %s values %s", c["param"], c["value"], len(after),
+                              c["field"], sorted(set(got)))
+                self.assertTrue(all(v == c["expect"] for v in got), "%s not applied: %s" % (c["param"], set(got)))
+
+
+if __name__ == "__main__":
+    rospy.init_node("composite_nav_checker")
+    rostest.rosrun("composite_nav", "checker", Checker, sys.argv)
