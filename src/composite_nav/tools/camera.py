@@ -17,6 +17,7 @@ import yaml
 
 from .common import write_yaml
 from .errors import InputError
+from .metrics import wrap_angle
 
 #: camera_link -> optical axis swap (X_o, Y_o, Z_o) = (-y, -z, x)
 A_OPT = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
@@ -38,9 +39,8 @@ def rot_z(a: float) -> np.ndarray:
 
 
 def wrap(a):
-    """Wrap angle(s) to (-pi, pi]."""
-    w = np.mod(np.asarray(a, dtype=float) + np.pi, 2 * np.pi) - np.pi
-    w = np.where(w == -np.pi, np.pi, w)
+    """Wrap angle(s) to (-pi, pi]; a float for a scalar input."""
+    w = wrap_angle(a)
     return float(w) if np.ndim(w) == 0 else w
 
 
