@@ -52,17 +52,32 @@ def _boxes(world: World) -> np.ndarray:
 
 def _count_crossings(p: np.ndarray, q: np.ndarray, boxes: np.ndarray) -> np.ndarray:
     """Number of boxes the open segments p->q cross. p, q: (N, 3)."""
-    d = q - p
     k = np.zeros(p.shape[0], np.int32)
+    if p.shape[0] == 0:
+        return k
+    P = [np.ascontiguousarray(p[:, i]) for i in range(3)]
     with np.errstate(divide="ignore", invalid="ignore"):
-        inv = 1.0 / np.where(np.abs(d) < 1e-12, 1e-12, d)
+        D = [q[:, i] - P[i] for i in range(3)]
+        INV = [1.0 / np.where(np.abs(d) < 1e-12, 1e-12, d) for d in D]
+        lo = [np.minimum(P[i], q[:, i]) for i in range(3)]
+        hi = [np.maximum(P[i], q[:, i]) for i in range(3)]
         for b in boxes:
-            t1 = (b[:3] - p) * inv
-            t2 = (b[3:] - p) * inv
-            tmin = np.minimum(t1, t2).max(axis=1)
-            tmax = np.maximum(t1, t2).min(axis=1)
-            k += ((tmax > np.maximum(tmin, 1e-6)) & (tmin < 1.0 - 1e-6)).astype(np.int32)
+            # segments whose bounding box misses the box cannot cross it
+            cand = np.flatnonzero((hi[0] > b[0]) & (lo[0] < b[3]) & (hi[1] > b[1]) & (lo[1] < b[4]) & (lo[2] < b[5]))
+            if cand.size == 0:
+                continue
+            tmin = np.full(cand.size, -np.inf)
+            tmax = np.full(cand.size, np.inf)
+            for i in range(3):
+                t1 = (b[i] - P[i][cand]) * INV[i][cand]
+                t2 = (b[i + 3] - P[i][cand]) * INV[i][cand]
+                tmin = np.maximum(tmin, np.minimum(t1, t2))
+                tmax = np.minimum(tmax, np.maximum(t1, t2))
+            k[cand] += ((tmax > np.maximum(tmin, 1e-6)) & (tmin < 1.0 - 1e-6)).astype(np.int32)
     return k
+
+
+LAMP_CUTOFF = 14.0  # m, lamps farther away (horizontally) contribute < 1 % and are skipped
 
 
 def lamp_irradiance(world: World, pts: np.ndarray, normals: np.ndarray, chunk: int = 200000) -> np.ndarray:
@@ -82,7 +97,7 @@ def lamp_irradiance(world: World, pts: np.ndarray, normals: np.ndarray, chunk: i
             v = L[None, :] - p
             r2 = np.maximum((v * v).sum(axis=1), 0.04)
             cos_s = np.maximum((v * n).sum(axis=1), 0.0) / np.sqrt(r2)
-            near = cos_s > 0
+            near = (cos_s > 0) & (np.abs(v[:, 0]) < LAMP_CUTOFF)
             if not near.any():
                 continue
             k = np.zeros(p.shape[0], np.int32)
@@ -289,8 +304,25 @@ _LIGHT_CACHE: Dict[str, StaticLight] = {}
 
 
 def _world_key(world: World) -> str:
-    return "%s|%s|%d|%d|%s" % (world.source, world.name, len(world.rows), len(world.lamps),
-                               np.array2string(world.sun_dir, precision=6))
+    """Content hash of everything the static appearance depends on."""
+    import hashlib
+
+    parts = [world.length, world.width, world.ceiling_height, world.rows, world.windows, world.lamps,
+             world.cage, world.floor, np.round(world.sun_dir, 9).tolist(),
+             [(z.name, z.polygon.tolist()) for z in world.water_zones]]
+    return hashlib.sha1(repr(parts).encode()).hexdigest()
+
+
+
+_CACHE: Dict[str, object] = {}
+
+
+def cached(world: World, what: str, fn):
+    """Per-process cache of static world data (read-only arrays; callers must not modify them)."""
+    key = _world_key(world) + "|" + what
+    if key not in _CACHE:
+        _CACHE[key] = fn(world)
+    return _CACHE[key]
 
 
 def static_light(world: World) -> StaticLight:

@@ -151,7 +151,7 @@ class Renderer:
         sl = ap.static_light(world)
         self.sl = sl
         floor_irr, face_irr = ap.combine_irradiance(world, sl, lighting, glare)
-        self.floor_alb = ap.floor_albedo(world)
+        self.floor_alb = ap.cached(world, "floor_albedo", ap.floor_albedo)
         self.floor_rad_img = (self.floor_alb * floor_irr).astype(np.float32)
         self.floor_ny, self.floor_nx = self.floor_rad_img.shape[:2]
         self.floor_rad = self.floor_rad_img.reshape(-1, 3)
@@ -159,7 +159,7 @@ class Renderer:
         self.face_irr = face_irr.reshape(-1, 3)
         self.face_total = face_irr.shape[1]
         self.face_nz = face_irr.shape[0]
-        tex = ap.build_texture_atlas(world)
+        tex = ap.cached(world, "texture_atlas", ap.build_texture_atlas)
         self.tex = tex.data.reshape(-1, 3)
         self.tex_nz = tex.data.shape[1]
         self.tex_ncols = tex.data.shape[2]

@@ -1,0 +1,97 @@
+"""World geometry, scenarios and the map_server export (composite_nav.sim)."""
+import os
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "src"))
+from composite_nav.sim import SimConfigError, export_map, list_scenarios, load_scenario, load_world  # noqa: E402
+from composite_nav.sim.world import occupancy_grid  # noqa: E402
+
+
+def test_default_house_layout():
+    w = load_world("default_house")
+    assert 30.0 <= w.length <= 40.0
+    assert len(w.aisles) >= 3
+    for a in w.aisles:
+        assert 1.0 - 1e-9 <= a.width <= 1.4 + 1e-9
+    assert w.cross_aisles and w.windows and w.lamps and w.water_zones
+    # rows are split by the cross aisle, and the faces of every row segment exist
+    assert len(w.rows) == 2 * len({r.name.rsplit("_", 1)[0] for r in w.rows})
+    assert len(w.faces) == 4 * len(w.rows) + 4
+
+
+def test_nav_lines_follow_conventions():
+    for name in list_scenarios():
+        sc = load_scenario(name)
+        for leg in sc.route:
+            sign = 1.0 if leg.end[0] > leg.start[0] else -1.0
+            side = 1.0 if leg.line == "left" else -1.0
+            assert leg.line_y == pytest.approx(leg.aisle_y_c + sign * side * leg.aisle_width / 6.0)
+            # the scenario start pose is on the first line, facing along it
+    sc = load_scenario("nominal")
+    x, y, yaw = sc.start_pose
+    assert y == pytest.approx(sc.route[0].line_y) and yaw == pytest.approx(0.0)
+    assert sc.route[0].lateral_offset(x, y + 0.1) == pytest.approx(0.1)  # + = left of the line
+
+
+def test_required_scenarios_exist_and_scale():
+    names = list_scenarios()
+    for n in ("nominal", "strong_light", "waterlogged", "mixed_house"):
+        assert n in names
+    assert load_scenario("strong_light").glare.intensity > 0 == load_scenario("nominal").glare.intensity
+    assert load_scenario("waterlogged").water.enabled and not load_scenario("nominal").water.enabled
+    assert len(load_scenario("mixed_house").route) >= 2
+    sc = load_scenario("strong_light", overrides={"glare.intensity": 3.5, "water.phantom_prob": 0.2})
+    assert sc.glare.intensity == 3.5 and sc.water.phantom_prob == 0.2
+
+
+def test_bad_config_is_rejected(tmp_path):
+    with pytest.raises(SimConfigError):
+        load_scenario("nominal", overrides={"glare.intensityy": 1.0})
+    with pytest.raises(SimConfigError):
+        load_scenario("nominal", overrides={"water.dropout_prob": 1.5})
+    with pytest.raises(SimConfigError):
+        load_scenario("no_such_scenario")
+
+
+def _read_pgm(path):
+    with open(path, "rb") as f:
+        data = f.read()
+    parts = []
+    i = 0
+    while len(parts) < 4:
+        j = data.index(b"\n", i)
+        line = data[i:j]
+        i = j + 1
+        if line.startswith(b"#"):
+            continue
+        parts += line.split()
+    w, h = int(parts[1]), int(parts[2])
+    return np.frombuffer(data[i:i + w * h], np.uint8).reshape(h, w)
+
+
+def test_export_map(tmp_path):
+    w = load_world("default_house")
+    yml = export_map(w, str(tmp_path))
+    meta = yaml.safe_load(open(yml))
+    assert meta["resolution"] == pytest.approx(0.05)
+    assert meta["origin"] == [0.0, 0.0, 0.0]
+    img = _read_pgm(os.path.join(str(tmp_path), meta["image"]))
+    assert img.shape == (int(round(w.width / 0.05)), int(round(w.length / 0.05)))
+    assert os.path.getsize(os.path.join(str(tmp_path), meta["image"])) < 300000
+
+    def px(x, y):  # PGM row 0 = top = largest y
+        return img[img.shape[0] - 1 - int(y / 0.05), int(x / 0.05)]
+
+    a = w.aisles[1]
+    assert px(10.0, a.y_c) == 254  # aisle free
+    assert px(10.0, a.y_min - 0.025) == 0  # right row's aisle face occupied
+    assert px(10.0, a.y_max + 0.025) == 0  # left row's aisle face occupied
+    assert px(10.0, a.y_min + 0.025) == 254  # first cell inside the aisle is free
+    assert px(18.0, a.y_c) == 254 and px(18.0, a.y_min - 0.5) == 254  # cross aisle
+    assert px(0.01, 5.0) == 0 and px(35.99, 5.0) == 0  # end walls
+    g = occupancy_grid(w, interior="occupied")
+    assert g[int((a.y_min - 0.5) / 0.05), int(10.0 / 0.05)] == 100
