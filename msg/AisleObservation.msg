@@ -15,6 +15,8 @@ float64 yaw_line                # paper eq. 7: heading error w.r.t. the line dir
 float64 yaw_lookahead           # heading error towards the look-ahead point on the line (eq. 5 analogue), rad
 float64 lateral_offset          # signed distance of base_link from the nav line, +left, m
 float64 aisle_width             # measured aisle width on the floor, m
+float64[2] lateral_offsets      # lateral offset from each nav line [LINE_LEFT, LINE_RIGHT], m
+float64[2] yaw_lookaheads       # look-ahead yaw towards each nav line, rad
 
 float64 reliability             # the reliability the fusion uses (default model), [0,1]
 float64 reliability_paper       # eq. 8-10 with the sign fixed, [0,1]

@@ -109,6 +109,10 @@ struct VisionResult {
   double yaw_line = NAN;       ///< eq. 7 heading error w.r.t. the line direction, rad
   double yaw_lookahead = NAN;  ///< heading error towards the look-ahead point, rad
   double lateral_offset = NAN;  ///< m, + robot left of the nav line
+  /// Both navigation lines, indexed by NavLine (the route may switch lines per aisle
+  /// without reconfiguring the vision stage).
+  std::array<double, 2> lateral_offsets{{NAN, NAN}};
+  std::array<double, 2> yaw_lookaheads{{NAN, NAN}};
   double aisle_width = NAN;     ///< m
   double reliability = 0;        ///< the one selected by reliability_model
   double reliability_paper = 0;  ///< eq. 8-10, sign fixed

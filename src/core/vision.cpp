@@ -286,6 +286,12 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   const double oNL = oL - P.nav_fraction * r.aisle_width;
   const double oNR = oR + P.nav_fraction * r.aisle_width;
   const double o = (P.nav_line == NavLine::Left) ? oNL : oNR;
+  const double offs[2] = {oNL, oNR};
+  for (int k = 0; k < 2; ++k) {
+    r.lateral_offsets[k] = -offs[k];
+    const Eigen::Vector2d tk = offs[k] * n + P.lookahead * d;
+    r.yaw_lookaheads[k] = -std::atan2(tk.y(), tk.x());
+  }
   r.nav_floor.point = o * n;
   r.nav_floor.dir = d;
   r.lateral_offset = -o;

@@ -219,6 +219,10 @@ class VisionNodelet : public nodelet::Nodelet {
     obs->yaw_lookahead = r.yaw_lookahead;
     obs->lateral_offset = r.lateral_offset;
     obs->aisle_width = r.aisle_width;
+    for (int k = 0; k < 2; ++k) {
+      obs->lateral_offsets[k] = r.lateral_offsets[k];
+      obs->yaw_lookaheads[k] = r.yaw_lookaheads[k];
+    }
     obs->reliability = r.reliability;
     obs->reliability_paper = r.reliability_paper;
     obs->reliability_improved = r.reliability_improved;

@@ -120,6 +120,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("yaw_lookahead", &VisionResult::yaw_lookahead)
       .def_readonly("lateral_offset", &VisionResult::lateral_offset)
       .def_readonly("aisle_width", &VisionResult::aisle_width)
+      .def_property_readonly("lateral_offsets", [](const VisionResult& r) { return py::make_tuple(r.lateral_offsets[0], r.lateral_offsets[1]); })
+      .def_property_readonly("yaw_lookaheads", [](const VisionResult& r) { return py::make_tuple(r.yaw_lookaheads[0], r.yaw_lookaheads[1]); })
       .def_readonly("reliability", &VisionResult::reliability)
       .def_readonly("reliability_paper", &VisionResult::reliability_paper)
       .def_readonly("reliability_improved", &VisionResult::reliability_improved)

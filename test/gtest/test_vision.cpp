@@ -103,6 +103,12 @@ TEST_P(VisionSweep, YawAndOffsetFromKnownPose) {
   EXPECT_NEAR(r.yaw_line / kDeg, e.yaw_line / kDeg, 0.5);
   EXPECT_NEAR(r.yaw_lookahead / kDeg, e.yaw_lookahead / kDeg, 0.5);
   EXPECT_NEAR(r.yaw, r.yaw_lookahead, 1e-12);  // default yaw_mode
+  // The other line's numbers are consistent too.
+  const NavLine other = p.nav_line == NavLine::Left ? NavLine::Right : NavLine::Left;
+  const Expected eo = expected(a, other, p.nav_fraction, p.lookahead);
+  EXPECT_NEAR(r.lateral_offsets[static_cast<int>(other)], eo.lateral, 0.02);
+  EXPECT_NEAR(r.yaw_lookaheads[static_cast<int>(other)] / kDeg, eo.yaw_lookahead / kDeg, 0.5);
+  EXPECT_DOUBLE_EQ(r.lateral_offsets[line], r.lateral_offset);
   EXPECT_NEAR(r.lateral_offset, e.lateral, 0.02);
   EXPECT_NEAR(r.aisle_width, width, 0.03);
   EXPECT_GT(r.reliability_paper, 0.5);
