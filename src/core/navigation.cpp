@@ -1,0 +1,227 @@
+#include "composite_nav/navigation.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "composite_nav/angles.h"
+
+namespace composite_nav {
+
+namespace {
+void require(bool ok, const char* what) {
+  if (!ok) throw std::invalid_argument(std::string("NavigationParams: ") + what);
+}
+double approach(double x, double target, double step) {
+  return x + std::clamp(target - x, -step, step);
+}
+}  // namespace
+
+void NavigationParams::validate() const {
+  require(stale_timeout > 0, "stale_timeout must be > 0");
+  require(min_reliability > 0 && min_reliability < 1, "min_reliability must be in (0, 1)");
+  require(gate_yaw > 0, "gate_yaw must be > 0");
+  require(smoothing_tau >= 0, "smoothing_tau must be >= 0");
+  require(nav_fraction > 0 && nav_fraction < 0.5, "nav_fraction must be in (0, 0.5)");
+  require(lookahead > 0, "lookahead must be > 0");
+  require(max_vel_x > 0 && max_vel_theta > 0, "max_vel_x and max_vel_theta must be > 0");
+  require(acc_lim_x > 0 && acc_lim_theta > 0, "acc_lim_x and acc_lim_theta must be > 0");
+  require(steer_gain > 0, "steer_gain must be > 0");
+  require(turn_in_place_yaw > 0 && turn_in_place_yaw < M_PI, "turn_in_place_yaw must be in (0, pi)");
+  require(goal_tolerance > 0, "goal_tolerance must be > 0");
+}
+
+PathSegment legPath(const RouteLeg& leg, double frac) {
+  PathSegment p{leg.x0, leg.y0, leg.x1, leg.y1};
+  if (leg.kind == RouteLeg::Kind::Transit) return p;
+  const double dx = leg.x1 - leg.x0, dy = leg.y1 - leg.y0, n = std::hypot(dx, dy);
+  if (!(n > 0)) throw std::invalid_argument("route leg has zero length");
+  const double nx = -dy / n, ny = dx / n;  // left normal
+  const double off = leg.line == NavLine::Left ? 0.5 * leg.width - frac * leg.width : -0.5 * leg.width + frac * leg.width;
+  return PathSegment{leg.x0 + off * nx, leg.y0 + off * ny, leg.x1 + off * nx, leg.y1 + off * ny};
+}
+
+FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, double now, double yaw_rate,
+                         const NavigationParams& p, bool* vision_gated, bool* laser_gated) {
+  YawSample v = vision_in, l = laser_in;
+  *vision_gated = *laser_gated = false;
+  const double dt = have_state_ ? std::max(0.0, now - last_t_) : 0.0;
+  const double pred = have_state_ ? wrapAngle(state_ + yaw_rate * dt) : 0.0;
+  FusionParams fp;
+  fp.mode = p.mode;
+  fp.stale_timeout = p.stale_timeout;
+  fp.min_reliability = p.min_reliability;
+  if (p.gating && p.mode == FusionMode::Fusion && have_state_) {
+    // A source is an outlier only when there is a consistent alternative: it is far from
+    // the prediction and from the other source, while the other agrees with the
+    // prediction. Without an alternative nothing is rejected (no lock-out).
+    auto fresh = [&](const YawSample& s) { return s.valid && s.stamp >= 0 && now - s.stamp <= p.stale_timeout; };
+    if (fresh(v) && fresh(l)) {
+      const double dv = std::abs(wrapAngle(v.yaw - pred)), dl = std::abs(wrapAngle(l.yaw - pred));
+      const double dvl = std::abs(wrapAngle(v.yaw - l.yaw));
+      if (dvl > p.gate_yaw) {
+        if (dv > p.gate_yaw && dl <= p.gate_yaw) {
+          v.valid = false;
+          *vision_gated = true;
+        } else if (dl > p.gate_yaw && dv <= p.gate_yaw) {
+          l.valid = false;
+          *laser_gated = true;
+        }
+      }
+    }
+  }
+  FusedYaw f = fuseYaw(v, l, now, fp);
+  if (f.valid) {
+    if (p.smoothing_tau > 0 && have_state_ && dt > 0) {
+      // First-order smoothing whose prediction follows the robot's own rotation, so it
+      // filters sensor noise without lagging behind the robot's turns.
+      const double a = std::exp(-dt / p.smoothing_tau);
+      state_ = wrapAngle(pred + (1.0 - a) * wrapAngle(f.yaw - pred));
+    } else {
+      state_ = f.yaw;
+    }
+    f.yaw = state_;
+    have_state_ = true;
+  } else if (have_state_) {
+    state_ = pred;
+  }
+  last_t_ = now;
+  return f;
+}
+
+void LimitedCommand::apply(double v_target, double w_target, double dt, const NavigationParams& p, double* v,
+                           double* w) {
+  v_target = std::clamp(v_target, -p.max_vel_x, p.max_vel_x);
+  w_target = std::clamp(w_target, -p.max_vel_theta, p.max_vel_theta);
+  v_ = approach(v_, v_target, p.acc_lim_x * dt);
+  w_ = approach(w_, w_target, p.acc_lim_theta * dt);
+  *v = v_;
+  *w = w_;
+}
+
+void lineFollowTarget(double yaw, double v_cruise, const NavigationParams& p, double* v, double* w) {
+  // Slow down as the heading error grows, so the turn radius stays sensible.
+  const double slow = std::max(0.25, 1.0 - std::abs(yaw) / p.turn_in_place_yaw);
+  *v = v_cruise * slow;
+  *w = -p.steer_gain * 2.0 * (*v) * std::sin(yaw) / p.lookahead;
+}
+
+void correctCommand(double v_in, double w_in, double fused_yaw, bool fused_valid, const NavigationParams& p,
+                    double* v_out, double* w_out) {
+  *v_out = v_in;
+  if (!fused_valid) {
+    *w_out = w_in;
+    return;
+  }
+  const double v_ref = std::max(std::abs(v_in), 0.05);
+  const double corr = -p.steer_gain * 2.0 * v_ref * std::sin(fused_yaw) / p.lookahead;
+  *w_out = std::clamp(w_in + corr, -p.max_vel_theta, p.max_vel_theta);
+}
+
+Navigator::Navigator(const NavigationParams& params, const std::vector<RouteLeg>& route) {
+  setParams(params);
+  setRoute(route);
+}
+
+void Navigator::setParams(const NavigationParams& params) {
+  params.validate();
+  params_ = params;
+}
+
+void Navigator::setRoute(const std::vector<RouteLeg>& route) {
+  if (route.empty()) throw std::invalid_argument("route is empty");
+  for (const auto& leg : route) legPath(leg, params_.nav_fraction);  // validates lengths
+  route_ = route;
+  leg_ = 0;
+  next_stop_ = 0;
+  dwell_until_ = -1;
+  last_along_ = 0;
+  fusion_.reset();
+}
+
+NavOutput Navigator::step(double now, double dt) {
+  const NavigationParams& P = params_;
+  NavOutput out;
+  out.leg = leg_;
+  auto finish = [&](double vt, double wt, NavPhase phase, const std::string& why) {
+    cmd_.apply(vt, wt, dt, P, &out.v, &out.w);
+    out.phase = phase;
+    out.reason = why;
+    return out;
+  };
+  if (done()) return finish(0, 0, NavPhase::Done, "route complete");
+
+  const RouteLeg& leg = route_[leg_];
+  const PathSegment path = legPath(leg, P.nav_fraction);
+  const double len = std::hypot(path.x1 - path.x0, path.y1 - path.y0);
+  const bool laser_fresh = laser_.valid && laser_.stamp >= 0 && now - laser_.stamp <= P.stale_timeout;
+
+  YawSample ls;
+  if (laser_fresh) {
+    const LaserYawResult lr = laserYaw(laser_.x, laser_.y, laser_.yaw, path, P.lookahead);
+    ls.valid = true;
+    ls.yaw = lr.yaw;
+    ls.lateral = lr.cross_track;
+    ls.reliability = P.reliability_model == VisionReliabilityModel::Paper ? laser_.reliability_paper : laser_.reliability;
+    ls.stamp = laser_.stamp;
+    last_along_ = lr.along;
+  } else {
+    last_along_ += cmd_.v() * dt;  // dead reckoning of the progress until the laser returns
+  }
+  out.along = last_along_;
+  out.yaw_laser = ls.yaw;
+
+  // Leg progress: monitoring points, then the leg's end.
+  if (next_stop_ < leg.stops.size() && last_along_ >= leg.stops[next_stop_].first) {
+    dwell_until_ = now + leg.stops[next_stop_].second;
+    ++next_stop_;
+  }
+  if (now < dwell_until_) return finish(0, 0, NavPhase::Dwelling, "monitoring point");
+  if (last_along_ >= len - P.goal_tolerance) {
+    ++leg_;
+    next_stop_ = 0;
+    last_along_ = 0;
+    fusion_.reset();
+    out.leg = leg_;
+    if (done()) return finish(0, 0, NavPhase::Done, "route complete");
+    return finish(cmd_.v(), 0, NavPhase::Following, "next leg");
+  }
+
+  YawSample vs;
+  const bool in_aisle = leg.kind == RouteLeg::Kind::Aisle && last_along_ >= 0;
+  if (in_aisle && vision_.valid) {
+    const int k = static_cast<int>(leg.line);
+    vs.valid = true;
+    vs.yaw = vision_.yaw[k];
+    vs.lateral = vision_.lateral[k];
+    vs.reliability = P.reliability_model == VisionReliabilityModel::Paper ? vision_.reliability_paper : vision_.reliability;
+    vs.stamp = vision_.stamp;
+  }
+  out.yaw_vision = vs.yaw;
+
+  NavigationParams fp = P;
+  // Aisle ends and transits between aisles: no aisle is visible, the laser alone steers.
+  if (leg.kind == RouteLeg::Kind::Transit) fp.mode = FusionMode::LaserOnly;
+  bool vg = false, lg = false;
+  const FusedYaw f = fusion_.step(vs, ls, now, yaw_rate_, fp, &vg, &lg);
+  out.vision_gated = vg;
+  out.laser_gated = lg;
+  out.vision_fresh = f.vision_fresh;
+  out.laser_fresh = f.laser_fresh;
+  out.weight_vision = f.weight_vision;
+  out.weight_laser = f.weight_laser;
+  out.fused_valid = f.valid;
+  out.yaw_fused = f.yaw;
+  out.lateral_fused = f.lateral;
+  out.dominant = f.dominant;
+  if (!f.valid) return finish(0, 0, NavPhase::Stopping, "no usable source: " + f.reason);
+  if (std::abs(f.yaw) > P.turn_in_place_yaw) {
+    const double wt = -std::copysign(P.max_vel_theta * std::min(1.0, std::abs(f.yaw)), f.yaw);
+    return finish(0, wt, NavPhase::Turning, "turning towards the path");
+  }
+  double vt, wt;
+  lineFollowTarget(f.yaw, P.max_vel_x, P, &vt, &wt);
+  return finish(vt, wt, NavPhase::Following, f.reason);
+}
+
+}  // namespace composite_nav

@@ -1,0 +1,99 @@
+// Bindings of the navigation core (fusion + control): the closed-loop evaluation steps
+// exactly the C++ code the fusion nodelet runs.
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+
+#include "composite_nav/navigation.h"
+
+namespace py = pybind11;
+using namespace composite_nav;
+
+void bindControl(py::module_& m) {
+  py::enum_<RouteLeg::Kind>(m, "LegKind").value("Aisle", RouteLeg::Kind::Aisle).value("Transit", RouteLeg::Kind::Transit);
+  py::enum_<NavPhase>(m, "NavPhase")
+      .value("Idle", NavPhase::Idle)
+      .value("Following", NavPhase::Following)
+      .value("Turning", NavPhase::Turning)
+      .value("Dwelling", NavPhase::Dwelling)
+      .value("Stopping", NavPhase::Stopping)
+      .value("Done", NavPhase::Done);
+  py::class_<RouteLeg>(m, "RouteLeg")
+      .def(py::init<>())
+      .def_readwrite("kind", &RouteLeg::kind)
+      .def_readwrite("x0", &RouteLeg::x0)
+      .def_readwrite("y0", &RouteLeg::y0)
+      .def_readwrite("x1", &RouteLeg::x1)
+      .def_readwrite("y1", &RouteLeg::y1)
+      .def_readwrite("width", &RouteLeg::width)
+      .def_readwrite("line", &RouteLeg::line)
+      .def_readwrite("stops", &RouteLeg::stops);
+  py::class_<PathSegment>(m, "PathSegment")
+      .def(py::init<>())
+      .def_readwrite("x0", &PathSegment::x0)
+      .def_readwrite("y0", &PathSegment::y0)
+      .def_readwrite("x1", &PathSegment::x1)
+      .def_readwrite("y1", &PathSegment::y1);
+  m.def("leg_path", &legPath);
+
+  py::class_<NavigationParams> np(m, "NavigationParams");
+  np.def(py::init<>()).def("validate", &NavigationParams::validate);
+#define CN_RW(f) np.def_readwrite(#f, &NavigationParams::f)
+  CN_RW(mode); CN_RW(reliability_model); CN_RW(stale_timeout); CN_RW(min_reliability); CN_RW(gating);
+  CN_RW(gate_yaw); CN_RW(smoothing_tau); CN_RW(nav_fraction); CN_RW(lookahead); CN_RW(max_vel_x);
+  CN_RW(max_vel_theta); CN_RW(acc_lim_x); CN_RW(acc_lim_theta); CN_RW(steer_gain); CN_RW(turn_in_place_yaw);
+  CN_RW(goal_tolerance);
+#undef CN_RW
+
+  py::class_<VisionInput>(m, "VisionInput")
+      .def(py::init<>())
+      .def_readwrite("valid", &VisionInput::valid)
+      .def_readwrite("stamp", &VisionInput::stamp)
+      .def_readwrite("yaw", &VisionInput::yaw)
+      .def_readwrite("lateral", &VisionInput::lateral)
+      .def_readwrite("reliability", &VisionInput::reliability)
+      .def_readwrite("reliability_paper", &VisionInput::reliability_paper);
+  py::class_<LaserInput>(m, "LaserInput")
+      .def(py::init<>())
+      .def_readwrite("valid", &LaserInput::valid)
+      .def_readwrite("stamp", &LaserInput::stamp)
+      .def_readwrite("x", &LaserInput::x)
+      .def_readwrite("y", &LaserInput::y)
+      .def_readwrite("yaw", &LaserInput::yaw)
+      .def_readwrite("reliability", &LaserInput::reliability)
+      .def_readwrite("reliability_paper", &LaserInput::reliability_paper);
+  py::class_<NavOutput>(m, "NavOutput")
+      .def_readonly("v", &NavOutput::v)
+      .def_readonly("w", &NavOutput::w)
+      .def_readonly("phase", &NavOutput::phase)
+      .def_readonly("reason", &NavOutput::reason)
+      .def_readonly("leg", &NavOutput::leg)
+      .def_readonly("along", &NavOutput::along)
+      .def_readonly("yaw_vision", &NavOutput::yaw_vision)
+      .def_readonly("yaw_laser", &NavOutput::yaw_laser)
+      .def_readonly("yaw_fused", &NavOutput::yaw_fused)
+      .def_readonly("lateral_fused", &NavOutput::lateral_fused)
+      .def_readonly("weight_vision", &NavOutput::weight_vision)
+      .def_readonly("weight_laser", &NavOutput::weight_laser)
+      .def_readonly("vision_fresh", &NavOutput::vision_fresh)
+      .def_readonly("laser_fresh", &NavOutput::laser_fresh)
+      .def_readonly("vision_gated", &NavOutput::vision_gated)
+      .def_readonly("laser_gated", &NavOutput::laser_gated)
+      .def_readonly("fused_valid", &NavOutput::fused_valid)
+      .def_readonly("dominant", &NavOutput::dominant);
+  py::class_<Navigator>(m, "Navigator")
+      .def(py::init<const NavigationParams&, const std::vector<RouteLeg>&>())
+      .def("set_params", &Navigator::setParams)
+      .def_property_readonly("params", &Navigator::params)
+      .def("set_route", &Navigator::setRoute)
+      .def("set_vision", &Navigator::setVision)
+      .def("set_laser", &Navigator::setLaser)
+      .def("set_yaw_rate", &Navigator::setYawRate)
+      .def("step", &Navigator::step, py::arg("now"), py::arg("dt"))
+      .def_property_readonly("leg", &Navigator::leg)
+      .def_property_readonly("done", &Navigator::done);
+  m.def("correct_command", [](double v, double w, double yaw, bool valid, const NavigationParams& p) {
+    double vo, wo;
+    correctCommand(v, w, yaw, valid, p, &vo, &wo);
+    return py::make_tuple(vo, wo);
+  });
+}

@@ -1,0 +1,261 @@
+// Navigation core: fusion + pure pursuit + route + safety, in a kinematic loop whose
+// sensors are exact (or deliberately broken), so the right behaviour is known.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "composite_nav/angles.h"
+#include "composite_nav/navigation.h"
+
+using namespace composite_nav;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+struct Robot {
+  double x = 0, y = 0, yaw = 0;
+  void move(double v, double w, double dt) {
+    x += v * std::cos(yaw) * dt;
+    y += v * std::sin(yaw) * dt;
+    yaw = wrapAngle(yaw + w * dt);
+  }
+};
+
+RouteLeg aisle(double length = 20.0, NavLine line = NavLine::Left) {
+  RouteLeg l;
+  l.x0 = 0;
+  l.y0 = 0;
+  l.x1 = length;
+  l.y1 = 0;
+  l.width = 1.2;
+  l.line = line;
+  return l;
+}
+
+// Exact sensors for the robot's true pose.
+void feed(Navigator& nav, const Robot& r, double t, bool vision_ok = true, bool laser_ok = true) {
+  const RouteLeg& leg = nav.route()[std::min<size_t>(nav.leg(), nav.route().size() - 1)];
+  const NavigationParams& p = nav.params();
+  if (vision_ok) {
+    VisionInput v;
+    v.valid = true;
+    v.stamp = t;
+    for (int k = 0; k < 2; ++k) {
+      RouteLeg lk = leg;
+      lk.line = static_cast<NavLine>(k);
+      const LaserYawResult y = laserYaw(r.x, r.y, r.yaw, legPath(lk, p.nav_fraction), p.lookahead);
+      v.yaw[k] = y.yaw;
+      v.lateral[k] = y.cross_track;
+    }
+    v.reliability = v.reliability_paper = 0.9;
+    nav.setVision(v);
+  }
+  if (laser_ok) {
+    LaserInput l;
+    l.valid = true;
+    l.stamp = t;
+    l.x = r.x;
+    l.y = r.y;
+    l.yaw = r.yaw;
+    l.reliability = l.reliability_paper = 0.9;
+    nav.setLaser(l);
+  }
+}
+}  // namespace
+
+TEST(Navigation, LegPathIsTheNavigationLine) {
+  const PathSegment l = legPath(aisle(10, NavLine::Left), 1.0 / 3.0);
+  EXPECT_NEAR(l.y0, 0.2, 1e-12);
+  const PathSegment r = legPath(aisle(10, NavLine::Right), 1.0 / 3.0);
+  EXPECT_NEAR(r.y1, -0.2, 1e-12);
+}
+
+class Convergence : public ::testing::TestWithParam<std::tuple<double, double>> {};
+
+TEST_P(Convergence, ReachesTheLineWithoutOscillation) {
+  const auto [y0, yaw0_deg] = GetParam();
+  NavigationParams p;
+  Navigator nav(p, {aisle(30)});
+  Robot r;
+  r.y = 0.2 + y0;
+  r.yaw = yaw0_deg * kDeg;
+  const double dt = 0.05;
+  double max_v = 0, max_w = 0, max_dv = 0, max_dw = 0, pv = 0, pw = 0;
+  double overshoot = 0;
+  const double e0 = r.y - 0.2;
+  int sign_changes = 0;
+  double prev_e = e0;
+  for (int i = 0; i < 600 && !nav.done(); ++i) {
+    const double t = i * dt;
+    feed(nav, r, t);
+    nav.setYawRate(pw);
+    const NavOutput o = nav.step(t, dt);
+    max_v = std::max(max_v, std::abs(o.v));
+    max_w = std::max(max_w, std::abs(o.w));
+    max_dv = std::max(max_dv, std::abs(o.v - pv) / dt);
+    max_dw = std::max(max_dw, std::abs(o.w - pw) / dt);
+    pv = o.v;
+    pw = o.w;
+    r.move(o.v, o.w, dt);
+    const double e = r.y - 0.2;
+    if (e * e0 < 0) overshoot = std::max(overshoot, std::abs(e));
+    if (e * prev_e < 0 && std::abs(e) > 0.005) ++sign_changes;
+    prev_e = e;
+  }
+  EXPECT_LT(std::abs(r.y - 0.2), 0.01) << "final lateral error";
+  EXPECT_LT(std::abs(wrapAngle(r.yaw)), 1.0 * kDeg);
+  // From a pure offset (pure pursuit, zeta ~ 0.7: ~4 % in theory) the overshoot stays
+  // within 15 % of the offset or 2 cm. A start already heading towards the line carries
+  // lateral speed (up to v sin 15 deg = 0.1 m/s) that the limited turn rate cannot cancel
+  // at once; its bound is 5 cm. No ringing in either case.
+  const double bound = yaw0_deg == 0.0 ? std::max(0.02, 0.15 * std::abs(e0)) : 0.05;
+  EXPECT_LE(overshoot, bound);
+  EXPECT_LE(sign_changes, 1);
+  EXPECT_LE(max_v, p.max_vel_x + 1e-9);
+  EXPECT_LE(max_w, p.max_vel_theta + 1e-9);
+  EXPECT_LE(max_dv, p.acc_lim_x + 1e-6);
+  EXPECT_LE(max_dw, p.acc_lim_theta + 1e-6);
+}
+
+INSTANTIATE_TEST_SUITE_P(Offsets, Convergence,
+                         ::testing::Combine(::testing::Values(-0.3, -0.1, 0.0, 0.15, 0.3),
+                                            ::testing::Values(-15.0, 0.0, 10.0)));
+
+TEST(Navigation, StopsWhenBothSourcesGoAndResumes) {
+  NavigationParams p;
+  Navigator nav(p, {aisle(40)});
+  Robot r;
+  r.y = 0.2;
+  const double dt = 0.05;
+  double t = 0;
+  for (int i = 0; i < 100; ++i, t += dt) {
+    feed(nav, r, t);
+    const NavOutput o = nav.step(t, dt);
+    r.move(o.v, o.w, dt);
+  }
+  NavOutput o = nav.step(t, dt);
+  EXPECT_NEAR(o.v, p.max_vel_x, 0.05);
+  // Both sensors cut: after the stale timeout the command ramps down at acc_lim_x.
+  double prev_v = o.v;
+  bool stopped = false;
+  for (int i = 0; i < 60; ++i, t += dt) {
+    o = nav.step(t, dt);
+    EXPECT_LE(prev_v - o.v, p.acc_lim_x * dt + 1e-9);
+    prev_v = o.v;
+    r.move(o.v, o.w, dt);
+    if (o.v == 0.0) stopped = true;
+  }
+  EXPECT_TRUE(stopped);
+  EXPECT_EQ(o.phase, NavPhase::Stopping);
+  EXPECT_NE(o.reason.find("no usable source"), std::string::npos) << o.reason;
+  // The laser returns alone: the robot continues on it.
+  for (int i = 0; i < 40; ++i, t += dt) {
+    feed(nav, r, t, false, true);
+    o = nav.step(t, dt);
+    r.move(o.v, o.w, dt);
+  }
+  EXPECT_EQ(o.phase, NavPhase::Following);
+  EXPECT_GT(o.v, 0.3);
+  EXPECT_FALSE(o.vision_fresh);
+  EXPECT_EQ(o.dominant, Source::Laser);
+}
+
+TEST(Navigation, GatingRejectsAnOutlierWhenTheOtherSourceAgrees) {
+  NavigationParams p;
+  Navigator nav(p, {aisle(40)});
+  Robot r;
+  r.y = 0.2;
+  const double dt = 0.05;
+  double t = 0;
+  for (int i = 0; i < 40; ++i, t += dt) {
+    feed(nav, r, t);
+    nav.step(t, dt);
+  }
+  // Vision suddenly claims 25 deg (glare line): gated, fused stays near the truth.
+  feed(nav, r, t);
+  VisionInput bad;
+  bad.valid = true;
+  bad.stamp = t;
+  bad.yaw = {{25 * kDeg, 25 * kDeg}};
+  bad.reliability = bad.reliability_paper = 0.9;
+  nav.setVision(bad);
+  NavOutput o = nav.step(t, dt);
+  EXPECT_TRUE(o.vision_gated);
+  EXPECT_LT(std::abs(o.yaw_fused), 1 * kDeg);
+  // Without gating (the paper's variant) the same outlier pulls the fused yaw by half.
+  NavigationParams paper = p;
+  paper.gating = false;
+  paper.smoothing_tau = 0;
+  paper.reliability_model = VisionReliabilityModel::Paper;
+  nav.setParams(paper);
+  o = nav.step(t + dt, dt);
+  EXPECT_FALSE(o.vision_gated);
+  EXPECT_NEAR(o.yaw_fused, 12.5 * kDeg, 0.5 * kDeg);
+}
+
+TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
+  NavigationParams p;
+  RouteLeg a1 = aisle(8);
+  a1.stops = {{4.0, 2.0}};
+  RouteLeg transit;
+  transit.kind = RouteLeg::Kind::Transit;
+  transit.x0 = 8;
+  transit.y0 = 0.2;
+  transit.x1 = 8;
+  transit.y1 = 3.2;
+  RouteLeg a2;
+  a2.x0 = 8;
+  a2.y0 = 3.0;
+  a2.x1 = 0;
+  a2.y1 = 3.0;
+  a2.width = 1.2;
+  a2.line = NavLine::Right;
+  Navigator nav(p, {a1, transit, a2});
+  Robot r;
+  r.y = 0.2;
+  const double dt = 0.05;
+  double dwell = 0;
+  bool vision_on_transit = false;
+  int turning = 0;
+  for (int i = 0; i < 3000 && !nav.done(); ++i) {
+    const double t = i * dt;
+    feed(nav, r, t);
+    const int leg = nav.leg();
+    const NavOutput o = nav.step(t, dt);
+    if (o.phase == NavPhase::Dwelling) dwell += dt;
+    if (o.phase == NavPhase::Turning) ++turning;
+    if (leg == 1 && o.weight_vision > 0) vision_on_transit = true;
+    r.move(o.v, o.w, dt);
+  }
+  ASSERT_TRUE(nav.done());
+  EXPECT_NEAR(dwell, 2.0, 0.15);
+  EXPECT_FALSE(vision_on_transit);
+  EXPECT_GT(turning, 0);
+  // Ended near the end of the last aisle's right navigation line (y = 3.0 - 0.2 seen
+  // driving -x: the right line is at +y).
+  EXPECT_NEAR(r.x, 0.0, 0.3);
+  EXPECT_NEAR(r.y, 3.2, 0.05);
+}
+
+TEST(Navigation, WrapperCorrectionSignAndLimits) {
+  NavigationParams p;
+  double v, w;
+  correctCommand(0.4, 0.1, 5 * kDeg, true, p, &v, &w);
+  EXPECT_DOUBLE_EQ(v, 0.4);
+  EXPECT_LT(w, 0.1);  // pointing left of the target: turn right
+  EXPECT_NEAR(w, 0.1 - 2 * 0.4 * std::sin(5 * kDeg) / p.lookahead, 1e-12);
+  correctCommand(0.4, 0.9, -80 * kDeg, true, p, &v, &w);
+  EXPECT_DOUBLE_EQ(w, p.max_vel_theta);
+  correctCommand(0.4, 0.3, 30 * kDeg, false, p, &v, &w);
+  EXPECT_DOUBLE_EQ(w, 0.3);  // no fused value: pass through
+}
+
+TEST(Navigation, RejectsBadParamsAndRoutes) {
+  NavigationParams p;
+  p.max_vel_x = -1;
+  EXPECT_THROW(Navigator(p, {aisle()}), std::invalid_argument);
+  EXPECT_THROW(Navigator(NavigationParams{}, {}), std::invalid_argument);
+  RouteLeg zero = aisle();
+  zero.x1 = 0;
+  EXPECT_THROW(Navigator(NavigationParams{}, {zero}), std::invalid_argument);
+}
