@@ -13,11 +13,12 @@ glare: {intensity: 30.0, cage_transmittance: 0.45, dapple: 0.3, penumbra: 0.05, 
 water:
   enabled: true
   zones: [a2_]
-  dropout_prob: 0.3
-  phantom_prob: 0.35
-  phantom_extra_mean: 0.6
-  phantom_extra_std: 0.3
-  footprint_min: 0.6
+  dropout_prob: 0.25
+  phantom_prob: 0.45
+  phantom_extra_mean: 0.3
+  phantom_extra_std: 0.08
+  footprint_length: 0.8
+  footprint_min: 0.3
   max_affect_range: 10.0
   reflectance_scale: 1.0
   wet_albedo_scale: 0.65

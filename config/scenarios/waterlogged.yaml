@@ -14,11 +14,12 @@ glare: {intensity: 0.0, cage_transmittance: 0.45, dapple: 0.3, penumbra: 0.05, s
 water:
   enabled: true
   zones: [a1_]
-  dropout_prob: 0.3           # P(no return) for a beam whose ground track crosses water
-  phantom_prob: 0.35          # P(longer mirrored return) for such a beam
-  phantom_extra_mean: 0.6     # m
-  phantom_extra_std: 0.3      # m
-  footprint_min: 0.6          # m
+  dropout_prob: 0.25          # P(no return) for a beam whose ground track crosses water
+  phantom_prob: 0.45          # P(longer mirrored return) for such a beam
+  phantom_extra_mean: 0.3     # m, mirrored returns form a ghost surface behind the real one
+  phantom_extra_std: 0.08     # m
+  footprint_length: 0.8       # m of floor in front of the hit where water causes multipath
+  footprint_min: 0.3          # m
   max_affect_range: 10.0      # m
   reflectance_scale: 1.0
   wet_albedo_scale: 0.65

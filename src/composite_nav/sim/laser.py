@@ -5,9 +5,11 @@ Per beam (in this order):
   2. wire mesh: a beam that hits a cage row's mesh face passes into the cage with
      probability ``mesh_pass_prob`` and returns from an exponential extra depth
      (mean ``mesh_depth_mean``, at most the row depth): hens, inner wires, back mesh;
-  3. standing water: the beam's ground track (the lower edge of the beam meets the floor
-     from ``footprint_min`` on, up to min(r, ``max_affect_range``)) is tested against the
-     water mask every 0.1 m; if it crosses water the beam drops out with probability
+  3. standing water: the floor just in front of the hit (the last ``footprint_length`` m of
+     the beam's ground track, but not closer to the sensor than ``footprint_min``; hits
+     beyond ``max_affect_range`` are not affected) is tested against the water mask every
+     0.05 m: there the beam's lower edge meets the wet floor and multipath happens.  If it
+     crosses water the beam drops out with probability
      ``dropout_prob`` or returns a mirrored phantom (specular floor -> obstacle -> floor
      path) r + |N(phantom_extra_mean, phantom_extra_std)| with probability ``phantom_prob``;
   4. noise N(0, noise_std) plus the per-run systematic bias;
@@ -80,22 +82,23 @@ class LaserSim:
         if self.wmask is None:
             return np.zeros(r.shape, bool)
         w = self.water
-        step = 0.1
-        d = np.arange(w.footprint_min, w.max_affect_range + 1e-9, step)
-        if d.size == 0:
-            return np.zeros(r.shape, bool)
+        step = 0.05
+        frac = np.arange(0.0, w.footprint_length + 1e-9, step)  # metres before the hit
+        rr = np.where(np.isfinite(r), r, 0.0)
+        d = rr[:, None] - frac[None, :]
+        ok = (d >= w.footprint_min) & (rr[:, None] <= w.max_affect_range)
         a = self.model.angles + yaw
-        px = ox + np.cos(a)[:, None] * d[None, :]
-        py = oy + np.sin(a)[:, None] * d[None, :]
+        px = ox + np.cos(a)[:, None] * d
+        py = oy + np.sin(a)[:, None] * d
         ny, nx = self.wmask.shape
         ix = np.clip((px / self.wres).astype(np.int64), 0, nx - 1)
         iy = np.clip((py / self.wres).astype(np.int64), 0, ny - 1)
-        wet = self.wmask[iy, ix] & (d[None, :] < r[:, None])
-        return wet.any(axis=1)
+        return (self.wmask[iy, ix] & ok).any(axis=1)
 
     def scan(self, pose) -> np.ndarray:
         p = self.p
         r, f, ox, oy, yaw = self.true_ranges(pose)
+        r_true = r
         n = r.shape[0]
         rng = self.rng
         flags = np.zeros(n, np.int8)
@@ -108,7 +111,7 @@ class LaserSim:
         r = np.where(mesh, r + np.minimum(extra, depth), r)
         flags[mesh] = 1
         if self.wmask is not None:
-            wet = self.water_crossing(ox, oy, yaw, r)
+            wet = self.water_crossing(ox, oy, yaw, r_true)
             u = rng.random(n)
             drop = wet & (u < self.water.dropout_prob)
             phantom = wet & ~drop & (u < self.water.dropout_prob + self.water.phantom_prob)

@@ -208,12 +208,13 @@ class WaterParams(_Group):
 
     enabled: bool = False
     zones: List[str] = field(default_factory=list)  # name prefixes of world water zones ([] = all)
-    dropout_prob: float = 0.3  # P(no return) for a beam whose ground track crosses water
-    phantom_prob: float = 0.3  # P(mirrored longer return) for such a beam
-    phantom_extra_mean: float = 0.6  # m, mean extra path of a phantom (mirror) return
-    phantom_extra_std: float = 0.3  # m
-    footprint_min: float = 0.6  # m, beam ground track starts here (lower beam edge meets floor)
-    max_affect_range: float = 10.0  # m, water farther along the beam does not matter
+    dropout_prob: float = 0.25  # P(no return) for a beam whose ground track crosses water
+    phantom_prob: float = 0.45  # P(mirrored longer return) for such a beam
+    phantom_extra_mean: float = 0.3  # m, mean extra path of a phantom (mirror) return
+    phantom_extra_std: float = 0.08  # m
+    footprint_length: float = 0.8  # m of floor in front of the hit point where water matters
+    footprint_min: float = 0.3  # m, floor closer to the sensor than this never matters
+    max_affect_range: float = 10.0  # m, hits farther away are not affected
     reflectance_scale: float = 1.0  # scales the Fresnel reflectance of the water surface
     wet_albedo_scale: float = 0.65  # floor albedo factor under water (wet concrete is darker)
 

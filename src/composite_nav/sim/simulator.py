@@ -253,6 +253,7 @@ class OpenLoopRun:
         self._dist = 0.0
         self._last = self.sim.robot.pose
         self.done = False
+        self.arrived = False
 
     def __iter__(self) -> Iterator[SimStep]:
         return self
@@ -272,7 +273,8 @@ class OpenLoopRun:
         tx, ty = P[j]
         remaining = (len(P) - 1 - self._idx) * 0.02
         alpha = wrap(math.atan2(ty - y, tx - x) - th)
-        if j >= len(P) - 1 and math.hypot(tx - x, ty - y) < 0.05:
+        if j >= len(P) - 1 and math.hypot(tx - x, ty - y) < 0.1:
+            self.arrived = True
             return 0.0, 0.0
         if abs(alpha) > math.radians(50):
             return 0.0, math.copysign(0.8, alpha)
@@ -291,7 +293,7 @@ class OpenLoopRun:
             self.done = True
             raise StopIteration
         v, w = self.command()
-        if self.duration is None and self.length is None and self._idx >= len(self.path) - 2 and v == 0.0:
+        if self.duration is None and self.length is None and self.arrived:
             self.done = True
             raise StopIteration
         out = self.sim.step(v, w, self.dt)
