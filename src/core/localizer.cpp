@@ -1,0 +1,594 @@
+// Particle-filter localization on an occupancy grid (MRPT), amcl-compatible parameters.
+#include "composite_nav/localizer.h"
+
+#include <mrpt/bayes/CParticleFilter.h>
+#include <mrpt/maps/COccupancyGridMap2D.h>
+#include <mrpt/math/CMatrixFixed.h>
+#include <mrpt/obs/CActionCollection.h>
+#include <mrpt/obs/CActionRobotMovement2D.h>
+#include <mrpt/obs/CObservation2DRangeScan.h>
+#include <mrpt/obs/CSensoryFrame.h>
+#include <mrpt/poses/CPose2D.h>
+#include <mrpt/poses/CPose3D.h>
+#include <mrpt/poses/CPosePDFGaussian.h>
+#include <mrpt/random/RandomGenerators.h>
+#include <mrpt/slam/CMonteCarloLocalization2D.h>
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <stdexcept>
+
+#include "composite_nav/angles.h"
+
+namespace composite_nav {
+
+const char* toString(LocalizerState s) {
+  switch (s) {
+    case LocalizerState::Uninitialized: return "uninitialized";
+    case LocalizerState::Initializing: return "initializing";
+    case LocalizerState::Tracking: return "tracking";
+    case LocalizerState::Lost: return "lost";
+  }
+  return "?";
+}
+
+// ----------------------------------------------------------------------------- params
+namespace {
+void req(bool ok, const char* field, const std::string& what) {
+  if (!ok) throw std::invalid_argument(std::string("LocalizerParams.") + field + ": " + what);
+}
+bool fin(double v) { return std::isfinite(v); }
+}  // namespace
+
+void LocalizerParams::validate() const {
+  req(min_particles >= 1, "min_particles", "must be >= 1");
+  req(max_particles >= min_particles, "max_particles", "must be >= min_particles");
+  req(max_particles <= 1000000, "max_particles", "must be <= 1e6");
+  req(fin(kld_err) && kld_err > 0 && kld_err < 1, "kld_err", "must be in (0, 1)");
+  req(fin(kld_z) && kld_z > -5 && kld_z < 10, "kld_z", "must be in (-5, 10)");
+  req(fin(kld_bin_xy) && kld_bin_xy > 0, "kld_bin_xy", "must be > 0");
+  req(fin(kld_bin_yaw) && kld_bin_yaw > 0, "kld_bin_yaw", "must be > 0");
+  req(fin(update_min_d) && update_min_d >= 0, "update_min_d", "must be >= 0");
+  req(fin(update_min_a) && update_min_a >= 0, "update_min_a", "must be >= 0");
+  req(resample_interval >= 1, "resample_interval", "must be >= 1");
+  req(fin(resample_ess) && resample_ess >= 0 && resample_ess <= 1, "resample_ess", "must be in [0, 1]");
+  req(fin(recovery_alpha_slow) && recovery_alpha_slow >= 0 && recovery_alpha_slow < 1, "recovery_alpha_slow",
+      "must be in [0, 1)");
+  req(fin(recovery_alpha_fast) && recovery_alpha_fast >= 0 && recovery_alpha_fast <= 1, "recovery_alpha_fast",
+      "must be in [0, 1]");
+  req(recovery_alpha_slow == 0.0 || recovery_alpha_fast > recovery_alpha_slow, "recovery_alpha_fast",
+      "must be > recovery_alpha_slow when recovery is enabled");
+  req(fin(recovery_threshold) && recovery_threshold >= 0 && recovery_threshold < 1, "recovery_threshold",
+      "must be in [0, 1)");
+  req(laser_max_beams >= 2, "laser_max_beams", "must be >= 2");
+  req(fin(laser_z_hit) && laser_z_hit >= 0 && laser_z_hit <= 1, "laser_z_hit", "must be in [0, 1]");
+  req(fin(laser_z_rand) && laser_z_rand > 0 && laser_z_rand <= 1, "laser_z_rand", "must be in (0, 1]");
+  req(fin(laser_sigma_hit) && laser_sigma_hit > 0, "laser_sigma_hit", "must be > 0");
+  req(fin(laser_likelihood_max_dist) && laser_likelihood_max_dist > 0, "laser_likelihood_max_dist", "must be > 0");
+  req(fin(likelihood_power) && likelihood_power > 0 && likelihood_power <= 1, "likelihood_power", "must be in (0, 1]");
+  req(fin(init_likelihood_power) && init_likelihood_power > 0 && init_likelihood_power <= 1, "init_likelihood_power",
+      "must be in (0, 1]");
+  req(converged_updates >= 1, "converged_updates", "must be >= 1");
+  req(fin(odom_alpha1) && odom_alpha1 >= 0, "odom_alpha1", "must be >= 0");
+  req(fin(odom_alpha2) && odom_alpha2 >= 0, "odom_alpha2", "must be >= 0");
+  req(fin(odom_alpha3) && odom_alpha3 >= 0, "odom_alpha3", "must be >= 0");
+  req(fin(odom_alpha4) && odom_alpha4 >= 0, "odom_alpha4", "must be >= 0");
+  req(fin(match_dist) && match_dist > 0, "match_dist", "must be > 0");
+  req(fin(converged_xy_std) && converged_xy_std > 0, "converged_xy_std", "must be > 0");
+  req(fin(converged_yaw_std) && converged_yaw_std > 0, "converged_yaw_std", "must be > 0");
+  req(fin(converged_match) && converged_match >= 0 && converged_match <= 1, "converged_match", "must be in [0, 1]");
+  req(fin(lost_match) && lost_match >= 0 && lost_match <= 1, "lost_match", "must be in [0, 1]");
+  req(lost_updates >= 1, "lost_updates", "must be >= 1");
+  req(fin(lost_xy_std) && lost_xy_std > converged_xy_std, "lost_xy_std", "must be > converged_xy_std");
+  req(fin(r_min) && r_min >= 0, "r_min", "must be >= 0");
+  req(fin(r_max) && r_max > r_min, "r_max", "must be > r_min");
+  req(fin(match_min) && match_min >= 0 && match_min <= 1, "match_min", "must be in [0, 1]");
+  req(fin(match_good) && match_good >= match_min && match_good <= 1, "match_good", "must be in [match_min, 1]");
+}
+
+bool LocalizerParams::needsReinit(const LocalizerParams& a, const LocalizerParams& b) {
+  return a.kld_adaptive != b.kld_adaptive || a.max_particles != b.max_particles;
+}
+
+// ----------------------------------------------------------------------------- motion
+namespace {
+// amcl's "diff" model (rot1, trans, rot2 with variances alpha * motion^2; the rotation
+// noise of a reverse move uses the angle to the nearer of 0 / pi, as amcl does), linearised
+// into a Gaussian on the increment (x, y, phi) in the previous robot frame. MRPT draws one
+// sample of it per particle. A floor of 1 mm / 0.05 deg keeps the set from collapsing when
+// the robot creeps.
+mrpt::math::CMatrixDouble33 odometryCovariance(const Pose2& d, const LocalizerParams& P) {
+  const double t = std::hypot(d.x, d.y);
+  const double r1 = t < 0.01 ? 0.0 : std::atan2(d.y, d.x);
+  const double r2 = wrapAngle(d.yaw - r1);
+  auto nearer = [](double a) { return std::min(std::abs(wrapAngle(a)), std::abs(wrapAngle(a - M_PI))); };
+  const double r1n = nearer(r1), r2n = nearer(r2);
+  const double v_r1 = P.odom_alpha1 * r1n * r1n + P.odom_alpha2 * t * t;
+  const double v_t = P.odom_alpha3 * t * t + P.odom_alpha4 * (r1n * r1n + r2n * r2n);
+  const double v_r2 = P.odom_alpha1 * r2n * r2n + P.odom_alpha2 * t * t;
+  Eigen::Matrix3d J;  // d(x, y, phi) / d(r1, t, r2)
+  J << -t * std::sin(r1), std::cos(r1), 0.0, t * std::cos(r1), std::sin(r1), 0.0, 1.0, 0.0, 1.0;
+  const Eigen::Matrix3d C = J * Eigen::Vector3d(v_r1, v_t, v_r2).asDiagonal() * J.transpose();
+  mrpt::math::CMatrixDouble33 out;
+  const double floor_xy = 1e-6, floor_a = std::pow(0.05 * M_PI / 180.0, 2);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out(r, c) = C(r, c) + (r == c ? (r < 2 ? floor_xy : floor_a) : 0.0);
+  return out;
+}
+}  // namespace
+
+// ----------------------------------------------------------------------------- filter
+// The MRPT particle set with the observation likelihood replaced by amcl's likelihood field
+// on our precomputed distance transform: an O(1) table lookup per beam, no lazy cache fill,
+// and laser_likelihood_max_dist costs nothing (MRPT's own field searches a window of that
+// radius per cell). Particles live in the grid frame G.
+class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
+ public:
+  using CMonteCarloLocalization2D::CMonteCarloLocalization2D;
+
+  // Set before each executeOn().
+  const std::vector<float>* table = nullptr;  // log-likelihood per cell
+  const int8_t* cells = nullptr;               // occupancy (a robot cannot stand in an obstacle)
+  float outside = 0.f;                         // log-likelihood off the grid
+  int W = 0, H = 0;
+  double inv_res = 1.0;
+  const double* ex = nullptr;
+  const double* ey = nullptr;
+  size_t nb = 0;
+  // Accumulated over one update: sum of w_prev * exp(loglik / nb), sum of w_prev.
+  mutable double acc_wl = 0.0, acc_w = 0.0;
+
+  double logLik(double px, double py, double yaw) const {
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    double ll = 0.0;
+    const float* T = table->data();
+    // A pose inside an obstacle scores below any free pose: as if no beam matched, times
+    // 1e-9. Without it a particle inside a solid block (a cage row rasterised full) sees
+    // every end point at distance 0 and wins.
+    {
+      const double cx = px * inv_res, cy = py * inv_res;
+      if (cx >= 0 && cy >= 0 && cx < W && cy < H && cells[static_cast<size_t>(cy) * W + static_cast<size_t>(cx)] >= 50)
+        return static_cast<double>(nb) * outside - 20.7;
+    }
+    for (size_t k = 0; k < nb; ++k) {
+      const double gx = (px + c * ex[k] - s * ey[k]) * inv_res;
+      const double gy = (py + s * ex[k] + c * ey[k]) * inv_res;
+      // Casting after the range test keeps negative fractions off cell 0.
+      if (gx >= 0 && gy >= 0 && gx < W && gy < H)
+        ll += T[static_cast<size_t>(gy) * W + static_cast<size_t>(gx)];
+      else
+        ll += outside;
+    }
+    return ll;
+  }
+
+  double PF_SLAM_computeObservationLikelihoodForParticle(
+      const mrpt::bayes::CParticleFilter::TParticleFilterOptions& /*opts*/, const size_t i,
+      const mrpt::obs::CSensoryFrame& /*sf*/, const mrpt::poses::CPose3D& x) const override {
+    const double ll = logLik(x.x(), x.y(), x.yaw());
+    const double w = std::exp(m_particles[i].log_w);  // previous weight (normalised: max 1)
+    acc_wl += w * std::exp(ll / static_cast<double>(std::max<size_t>(1, nb)));
+    acc_w += w;
+    return ll;
+  }
+};
+
+struct Localizer::PfImpl {
+  mrpt::bayes::CParticleFilter pf;
+  std::vector<float> table;
+  double table_range_max = -1.0;
+  LocalizerParams table_params;
+  bool table_valid = false;
+  std::vector<int> free_cells;  // indices of free cells (for uniform sampling)
+  std::mt19937 rng{12345};
+};
+
+Localizer::Localizer(const LocalizerParams& params) : impl_(std::make_unique<PfImpl>()) {
+  params.validate();
+  params_ = params;
+}
+
+Localizer::~Localizer() = default;
+
+bool Localizer::setParams(const LocalizerParams& params) {
+  params.validate();
+  const bool reinit = LocalizerParams::needsReinit(params_, params) && pf_ && state_ != State::Uninitialized;
+  params_ = params;
+  impl_->table_valid = false;
+  if (reinit) {
+    const LocalizerEstimate e = last_;
+    if (e.valid) {
+      initGaussian(e.pose.x, e.pose.y, e.pose.yaw, std::max(1e-4, e.covariance(0, 0)),
+                   std::max(1e-4, e.covariance(1, 1)), std::max(1e-4, e.covariance(2, 2)));
+    } else {
+      // No estimate yet (still at the prior): resize the particle set, keep its spread.
+      std::vector<Pose2> old = particles();
+      initGlobal();
+      if (!old.empty()) {
+        for (size_t i = 0; i < pf_->m_particles.size(); ++i) {
+          const Pose2 g = map_->mapToGrid(old[i % old.size()]);
+          pf_->m_particles[i].d = mrpt::math::TPose2D(g.x, g.y, g.yaw);
+        }
+      }
+    }
+  }
+  return reinit;
+}
+
+void Localizer::setMap(const OccupancyGridData& grid) {
+  auto m = std::make_unique<GridMap>(grid);  // validates; throws before anything changes
+  if (m->freeCells() == 0) throw std::invalid_argument("map: has no free cells");
+  map_ = std::move(m);
+  impl_->free_cells.clear();
+  const auto& d = map_->data().data;
+  for (size_t i = 0; i < d.size(); ++i)
+    if (d[i] >= 0 && d[i] < 25) impl_->free_cells.push_back(static_cast<int>(i));
+  impl_->table_valid = false;
+  pf_.reset();
+  state_ = State::Uninitialized;
+  last_ = LocalizerEstimate{};
+}
+
+void Localizer::initCommon() {
+  if (params_.seed != 0) {
+    mrpt::random::getRandomGenerator().randomize(params_.seed);
+    impl_->rng.seed(params_.seed);
+  }
+  pf_ = std::make_unique<Filter>(1);
+  pf_->options.metricMap = map_->mrptMap();
+  applyFilterOptions();
+  state_ = State::Initializing;
+  have_odom_ = false;
+  bad_updates_ = 0;
+  good_updates_ = 0;
+  updates_since_resample_ = 0;
+  w_slow_ = w_fast_ = 0.0;
+  last_ = LocalizerEstimate{};
+  last_.state = state_;
+  // A new initialisation starts a new time line (a re-played log may restart its clock).
+  last_stamp_ = -1e300;
+}
+
+void Localizer::applyFilterOptions() {
+  auto& o = impl_->pf.m_options;
+  o.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
+  o.resamplingMethod = mrpt::bayes::CParticleFilter::prMultinomial;  // KLD requires it
+  o.adaptiveSampleSize = params_.kld_adaptive;
+  o.BETA = params_.resample_ess;
+  o.powFactor = state_ == State::Tracking ? params_.likelihood_power : params_.init_likelihood_power;
+  o.sampleSize = static_cast<unsigned>(params_.max_particles);
+  if (pf_) {
+    auto& k = pf_->options.KLD_params;
+    k.KLD_epsilon = params_.kld_err;
+    k.KLD_delta = 0.5 * std::erfc(params_.kld_z / std::sqrt(2.0));  // 1 - Phi(z), as amcl uses kld_z
+    k.KLD_binSize_XY = params_.kld_bin_xy;
+    k.KLD_binSize_PHI = params_.kld_bin_yaw;
+    k.KLD_minSampleSize = static_cast<unsigned>(params_.min_particles);
+    k.KLD_maxSampleSize = static_cast<unsigned>(params_.max_particles);
+    k.KLD_minSamplesPerBin = 0;
+  }
+}
+
+void Localizer::initGaussian(double x, double y, double yaw, double cxx, double cyy, double caa) {
+  if (!map_) throw std::invalid_argument("initGaussian: no map");
+  if (!fin(x) || !fin(y) || !fin(yaw) || !fin(cxx) || !fin(cyy) || !fin(caa) || cxx < 0 || cyy < 0 || caa < 0)
+    throw std::invalid_argument("initGaussian: pose and covariances must be finite, covariances >= 0");
+  initCommon();
+  const size_t N = static_cast<size_t>(params_.max_particles);
+  pf_->m_particles.resize(N);
+  std::normal_distribution<double> nd(0.0, 1.0);
+  auto& rng = impl_->rng;
+  const double sx = std::sqrt(cxx), sy = std::sqrt(cyy), sa = std::sqrt(caa);
+  for (size_t i = 0; i < N; ++i) {
+    const Pose2 m{x + sx * nd(rng), y + sy * nd(rng), wrapAngle(yaw + sa * nd(rng))};
+    const Pose2 g = map_->mapToGrid(m);
+    pf_->m_particles[i].d = mrpt::math::TPose2D(g.x, g.y, g.yaw);
+    pf_->m_particles[i].log_w = 0.0;
+  }
+}
+
+void Localizer::initGlobal() {
+  if (!map_) throw std::invalid_argument("initGlobal: no map");
+  initCommon();
+  const size_t N = static_cast<size_t>(params_.max_particles);
+  pf_->m_particles.resize(N);
+  auto& rng = impl_->rng;
+  std::uniform_int_distribution<size_t> cell(0, impl_->free_cells.size() - 1);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  const int W = map_->data().width;
+  const double res = map_->resolution();
+  for (size_t i = 0; i < N; ++i) {
+    const int c = impl_->free_cells[cell(rng)];
+    pf_->m_particles[i].d =
+        mrpt::math::TPose2D(((c % W) + u01(rng)) * res, ((c / W) + u01(rng)) * res, (2 * u01(rng) - 1) * M_PI);
+    pf_->m_particles[i].log_w = 0.0;
+  }
+}
+
+std::vector<Pose2> Localizer::particles() const {
+  std::vector<Pose2> out;
+  if (!pf_ || !map_) return out;
+  out.reserve(pf_->m_particles.size());
+  for (const auto& p : pf_->m_particles) out.push_back(map_->gridToMap({p.d.x, p.d.y, p.d.phi}));
+  return out;
+}
+
+std::string Localizer::checkScan(const ScanInput& s) {
+  if (s.n == 0 || s.ranges == nullptr) return "empty scan";
+  if (!fin(s.angle_min)) return "angle_min is not finite";
+  if (!fin(s.angle_increment) || s.angle_increment <= 0.0)
+    return "angle_increment must be finite and > 0 (got " + std::to_string(s.angle_increment) + ")";
+  if (!fin(s.range_max) || s.range_max <= 0.0) return "range_max must be finite and > 0";
+  if (!fin(s.range_min) || s.range_min < 0.0 || s.range_min >= s.range_max)
+    return "range_min must be finite, >= 0 and < range_max";
+  if (!fin(s.stamp)) return "stamp is not finite";
+  if (!std::isnan(s.angle_max)) {
+    if (!fin(s.angle_max)) return "angle_max is not finite";
+    const double expected = (s.angle_max - s.angle_min) / s.angle_increment + 1.0;
+    // One beam of slack: drivers round angle_max differently; beam angles come from
+    // angle_min + i * angle_increment either way.
+    if (std::abs(expected - static_cast<double>(s.n)) > 1.0 + 1e-6)
+      return "ranges has " + std::to_string(s.n) + " beams, (angle_max - angle_min)/angle_increment + 1 = " +
+             std::to_string(expected);
+  }
+  if (s.n * s.angle_increment > 2 * M_PI + s.angle_increment + 1e-9) return "scan covers more than 360 degrees";
+  return "";
+}
+
+// ----------------------------------------------------------------------------- update
+double Localizer::matchScore(const Pose2& pose) const {
+  if (ex_.empty()) return 0.0;
+  const double c = std::cos(pose.yaw), s = std::sin(pose.yaw);
+  int good = 0;
+  for (size_t k = 0; k < ex_.size(); ++k) {
+    const double mx = pose.x + c * ex_[k] - s * ey_[k], my = pose.y + s * ex_[k] + c * ey_[k];
+    if (map_->distance(mx, my) <= params_.match_dist) ++good;
+  }
+  return static_cast<double>(good) / ex_.size();
+}
+
+void Localizer::updateState(double match, double major, double yaw_std, bool with_motion) {
+  const bool converged = with_motion &&
+      major < params_.converged_xy_std && yaw_std < params_.converged_yaw_std && match >= params_.converged_match;
+  const bool bad = match < params_.lost_match;
+  bad_updates_ = bad ? bad_updates_ + 1 : 0;
+  good_updates_ = converged ? good_updates_ + 1 : 0;
+  switch (state_) {
+    case State::Initializing:
+    case State::Lost:
+      if (good_updates_ >= params_.converged_updates) state_ = State::Tracking;
+      break;
+    case State::Tracking:
+      if (bad_updates_ >= params_.lost_updates || major > params_.lost_xy_std) state_ = State::Lost;
+      break;
+    default:
+      break;
+  }
+}
+
+LocalizerEstimate Localizer::summarize(double stamp, const Pose2& odom) {
+  LocalizerEstimate e;
+  const auto [cov, mean] = pf_->getCovarianceAndMean();
+  const Pose2 gm{mean.x(), mean.y(), wrapAngle(mean.phi())};
+  e.pose = map_->gridToMap(gm);
+  const double oy = map_->origin().yaw;
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  R(0, 0) = std::cos(oy);
+  R(0, 1) = -std::sin(oy);
+  R(1, 0) = std::sin(oy);
+  R(1, 1) = std::cos(oy);
+  Eigen::Matrix3d C;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) C(r, c) = cov(r, c);
+  e.covariance = R * C * R.transpose();
+  errorEllipse(e.covariance(0, 0), e.covariance(0, 1), e.covariance(1, 1), &e.ellipse_major, &e.ellipse_minor,
+               &e.ellipse_angle);
+  e.particles = static_cast<int>(pf_->m_particles.size());
+  e.stamp = stamp;
+  e.valid = true;
+  e.reason = "ok";
+  map_to_odom_ = compose(e.pose, inverse(odom));
+  e.map_to_odom = map_to_odom_;
+  return e;
+}
+
+LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, const Pose2& laser) {
+  LocalizerEstimate rej = last_;
+  rej.valid = false;
+  rej.filter_updated = false;
+  rej.injected = 0;
+  rej.stamp = scan.stamp;
+  rej.state = state_;
+  auto reject = [&](const std::string& why) {
+    rej.reason = why;
+    return rej;
+  };
+  if (!map_) return reject("no map");
+  if (!pf_ || state_ == State::Uninitialized) return reject("not initialised");
+  const std::string bad = checkScan(scan);
+  if (!bad.empty()) return reject(bad);
+  if (!fin(odom.x) || !fin(odom.y) || !fin(odom.yaw)) return reject("odometry pose is not finite");
+  if (!fin(laser.x) || !fin(laser.y) || !fin(laser.yaw)) return reject("laser pose is not finite");
+  if (scan.stamp < last_stamp_)
+    return reject("stamp " + std::to_string(scan.stamp) + " is older than the last one " + std::to_string(last_stamp_));
+
+  // Beam selection (amcl: evenly spaced over all beams, invalid ones then skipped) and end
+  // points in base_link. Built into locals first so a rejection leaves the state untouched.
+  std::vector<double> ex, ey;
+  const size_t want = std::min<size_t>(scan.n, static_cast<size_t>(params_.laser_max_beams));
+  const double step = want > 1 ? static_cast<double>(scan.n - 1) / static_cast<double>(want - 1) : 1.0;
+  ex.reserve(want);
+  ey.reserve(want);
+  const double lc = std::cos(laser.yaw), ls = std::sin(laser.yaw);
+  for (size_t k = 0; k < want; ++k) {
+    const size_t i = std::min(scan.n - 1, static_cast<size_t>(std::lround(k * step)));
+    const float r = scan.ranges[i];
+    if (!std::isfinite(r) || r <= 0.f || r < scan.range_min || r >= scan.range_max) continue;
+    const double a = scan.angle_min + i * scan.angle_increment;
+    const double bx = r * std::cos(a), by = r * std::sin(a);
+    ex.push_back(laser.x + lc * bx - ls * by);
+    ey.push_back(laser.y + ls * bx + lc * by);
+  }
+  if (ex.empty()) return reject("no valid returns among the selected beams");
+
+  last_stamp_ = scan.stamp;
+  ex_.swap(ex);
+  ey_.swap(ey);
+
+  const Pose2 incr = between(odom_at_update_, odom);
+  const bool moved = std::hypot(incr.x, incr.y) >= params_.update_min_d || std::abs(incr.yaw) >= params_.update_min_a;
+  if (have_odom_ && !moved) {
+    // Carry the last filter estimate forward by odometry.
+    LocalizerEstimate e = last_;
+    e.pose = compose(map_to_odom_, odom);
+    e.stamp = scan.stamp;
+    e.filter_updated = false;
+    e.injected = 0;
+    e.reason = "no_motion";
+    e.valid = true;
+    e.beams_used = static_cast<int>(ex_.size());
+    e.match_score = matchScore(e.pose);
+    e.state = state_;
+    e.reliability = state_ == State::Tracking
+                        ? laserReliability(e.ellipse_major, e.ellipse_minor, params_.r_min, params_.r_max,
+                                           e.match_score, params_.match_min, params_.match_good)
+                        : 0.0;
+    return e;
+  }
+
+  // Likelihood table for this range_max / laser model (amcl's field, as log-likelihoods).
+  auto& I = *impl_;
+  const LocalizerParams& P = params_;
+  if (!I.table_valid || I.table_range_max != scan.range_max || I.table_params.laser_z_hit != P.laser_z_hit ||
+      I.table_params.laser_z_rand != P.laser_z_rand || I.table_params.laser_sigma_hit != P.laser_sigma_hit ||
+      I.table_params.laser_likelihood_max_dist != P.laser_likelihood_max_dist) {
+    const auto& dc = map_->distanceCells();
+    const double res = map_->resolution();
+    const double denom = 2.0 * P.laser_sigma_hit * P.laser_sigma_hit;
+    const double zr = P.laser_z_rand / scan.range_max;
+    auto f = [&](double d) {
+      d = std::min(d, P.laser_likelihood_max_dist);
+      return static_cast<float>(std::log(P.laser_z_hit * std::exp(-d * d / denom) + zr));
+    };
+    I.table.resize(dc.size());
+    for (size_t i = 0; i < dc.size(); ++i) I.table[i] = f(dc[i] * res);
+    pf_->outside = f(P.laser_likelihood_max_dist);
+    I.table_range_max = scan.range_max;
+    I.table_params = P;
+    I.table_valid = true;
+  }
+  pf_->table = &I.table;
+  pf_->cells = map_->data().data.data();
+  pf_->W = map_->data().width;
+  pf_->H = map_->data().height;
+  pf_->inv_res = 1.0 / map_->resolution();
+  pf_->ex = ex_.data();
+  pf_->ey = ey_.data();
+  pf_->nb = ex_.size();
+  pf_->acc_wl = pf_->acc_w = 0.0;
+
+  applyFilterOptions();
+  auto& opts = I.pf.m_options;
+  if (!P.kld_adaptive) {
+    ++updates_since_resample_;
+    opts.BETA = (updates_since_resample_ >= P.resample_interval) ? P.resample_ess : 0.0;
+  }
+
+  // Observation: a genuine MRPT scan (the likelihood hook reads the prepared end points).
+  auto obs = mrpt::obs::CObservation2DRangeScan::Create();
+  obs->aperture = static_cast<float>((scan.n - 1) * scan.angle_increment);
+  obs->rightToLeft = true;
+  obs->maxRange = static_cast<float>(scan.range_max);
+  obs->sensorPose = mrpt::poses::CPose3D(laser.x, laser.y, 0.0, laser.yaw + scan.angle_min + 0.5 * obs->aperture, 0, 0);
+  mrpt::obs::CSensoryFrame sf;
+  sf.insert(obs);
+
+  mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
+  const bool moved_update = have_odom_;
+  try {
+    if (have_odom_) {
+      mrpt::obs::CActionRobotMovement2D act;
+      act.estimationMethod = mrpt::obs::CActionRobotMovement2D::emOdometry;
+      act.rawOdometryIncrementReading = mrpt::poses::CPose2D(incr.x, incr.y, incr.yaw);
+      act.poseChange = mrpt::poses::CPosePDFGaussian::Create(act.rawOdometryIncrementReading, odometryCovariance(incr, P));
+      mrpt::obs::CActionCollection acts;
+      acts.insert(act);
+      I.pf.executeOn(*pf_, &acts, &sf, &stats);
+    } else {
+      // First scan after an initialisation: weight only, no motion.
+      I.pf.executeOn(*pf_, nullptr, &sf, &stats);
+    }
+  } catch (const std::exception& ex_mrpt) {
+    // Should not happen with validated input; keep the caller alive and say so.
+    return reject(std::string("particle filter failed: ") + ex_mrpt.what());
+  }
+  if (!P.kld_adaptive && opts.BETA > 0.0) updates_since_resample_ = 0;
+  odom_at_update_ = odom;
+  have_odom_ = true;
+
+  // Recovery (amcl's w_slow / w_fast on the mean per-beam likelihood).
+  int injected = 0;
+  const double w_avg = pf_->acc_w > 0 ? pf_->acc_wl / pf_->acc_w : 0.0;
+  if (P.recovery_alpha_slow > 0.0 && w_avg > 0.0) {
+    w_slow_ = (w_slow_ == 0.0) ? w_avg : w_slow_ + P.recovery_alpha_slow * (w_avg - w_slow_);
+    w_fast_ = (w_fast_ == 0.0) ? w_avg : w_fast_ + P.recovery_alpha_fast * (w_avg - w_fast_);
+    const double p_inject = std::max(0.0, 1.0 - w_fast_ / w_slow_);
+    if (p_inject > P.recovery_threshold && !I.free_cells.empty()) {
+      auto& parts = pf_->m_particles;
+      const size_t N = parts.size();
+      // Fixed size: replace; adaptive: append up to max_particles (KLD shrinks it back).
+      const size_t n_inj = P.kld_adaptive
+                               ? std::min<size_t>(static_cast<size_t>(p_inject * P.max_particles),
+                                                  static_cast<size_t>(P.max_particles))
+                               : static_cast<size_t>(p_inject * N);
+      double max_lw = -1e300;
+      for (const auto& p : parts) max_lw = std::max(max_lw, p.log_w);
+      double sum = 0.0;
+      for (const auto& p : parts) sum += std::exp(p.log_w - max_lw);
+      const double log_mean = max_lw + std::log(sum / N);
+      std::uniform_int_distribution<size_t> cell(0, I.free_cells.size() - 1);
+      std::uniform_int_distribution<size_t> pick(0, N - 1);
+      std::uniform_real_distribution<double> u01(0.0, 1.0);
+      const int W = map_->data().width;
+      const double res = map_->resolution();
+      for (size_t k = 0; k < n_inj; ++k) {
+        const int c = I.free_cells[cell(I.rng)];
+        const double gx = ((c % W) + u01(I.rng)) * res, gy = ((c / W) + u01(I.rng)) * res;
+        const double ga = (2 * u01(I.rng) - 1) * M_PI;
+        const double lw = log_mean + opts.powFactor * pf_->logLik(gx, gy, ga);
+        if (P.kld_adaptive) {
+          parts.emplace_back();
+          parts.back().d = mrpt::math::TPose2D(gx, gy, ga);
+          parts.back().log_w = lw;
+        } else {
+          auto& q = parts[pick(I.rng)];
+          q.d = mrpt::math::TPose2D(gx, gy, ga);
+          q.log_w = lw;
+        }
+      }
+      injected = static_cast<int>(n_inj);
+      pf_->normalizeWeights();
+    }
+  }
+
+  LocalizerEstimate e = summarize(scan.stamp, odom);
+  e.filter_updated = true;
+  e.injected = injected;
+  e.ess = stats.ESS_beforeResample;
+  e.w_slow = w_slow_;
+  e.w_fast = w_fast_;
+  e.beams_used = static_cast<int>(ex_.size());
+  e.match_score = matchScore(e.pose);
+  updateState(e.match_score, e.ellipse_major, std::sqrt(std::max(0.0, e.covariance(2, 2))), moved_update);
+  e.state = state_;
+  e.reliability = state_ == State::Tracking
+                      ? laserReliability(e.ellipse_major, e.ellipse_minor, P.r_min, P.r_max, e.match_score,
+                                         P.match_min, P.match_good)
+                      : 0.0;
+  last_ = e;
+  return e;
+}
+
+}  // namespace composite_nav

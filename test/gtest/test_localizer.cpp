@@ -1,0 +1,502 @@
+// Localizer core tests on maps and scans made by construction (ray-cast in a synthetic
+// grid): every expected value is known from how the input was built.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <random>
+#include <stdexcept>
+#include <unistd.h>
+
+#include "composite_nav/grid_map.h"
+#include "composite_nav/laser_yaw.h"
+#include "composite_nav/localizer.h"
+#include "test_localizer_world.h"
+
+using namespace composite_nav;
+using cn_test::Laser;
+using cn_test::ScanNoise;
+
+namespace {
+constexpr double kDeg = M_PI / 180.0;
+
+// Drives straight along aisle 1 of the default house (y = 5.75) from x0 for `dist` m at
+// `v` m/s, scans at 25 Hz. Returns the final estimate; fills the max |error| after
+// `settle` m.
+struct DriveResult {
+  LocalizerEstimate last;
+  double max_xy_err_after_settle = 0, max_yaw_err_after_settle = 0;
+  double rms_cross = 0;
+  int tracking_updates = 0;
+};
+
+DriveResult drive(Localizer& loc, const GridMap& map, Pose2 truth, double dist, std::mt19937& rng,
+                  const ScanNoise& nz = ScanNoise{}, double settle = 2.0, double v = 0.5, double t0 = 0.0,
+                  cn_test::Odometry* odo_io = nullptr) {
+  const Laser L;
+  cn_test::Odometry odo_local;
+  cn_test::Odometry& odo = odo_io ? *odo_io : odo_local;
+  const double dt = 0.04;
+  const double ds = v * dt;
+  DriveResult out;
+  double s = 0, sum_c2 = 0;
+  int n_c = 0;
+  double t = t0;
+  while (s < dist) {
+    const auto r = cn_test::makeScan(map, truth, L, nz, rng);
+    const LocalizerEstimate e = loc.update(odo.pose, cn_test::scanInput(r, L, t), {L.x, L.y, L.yaw});
+    EXPECT_TRUE(e.valid) << e.reason;
+    out.last = e;
+    if (std::getenv("CN_DEBUG") && e.filter_updated)
+      std::printf("  t=%.2f truth (%.3f %.3f %.2f) est (%.3f %.3f %.2f) n=%d major=%.3f match=%.2f st=%d inj=%d ess=%.3f\n", t,
+                  truth.x, truth.y, truth.yaw / kDeg, e.pose.x, e.pose.y, e.pose.yaw / kDeg, e.particles,
+                  e.ellipse_major, e.match_score, static_cast<int>(e.state), e.injected, e.ess);
+    if (s > settle) {
+      out.max_xy_err_after_settle = std::max(out.max_xy_err_after_settle, std::hypot(e.pose.x - truth.x, e.pose.y - truth.y));
+      out.max_yaw_err_after_settle = std::max(out.max_yaw_err_after_settle, std::abs(wrapAngle(e.pose.yaw - truth.yaw)));
+      sum_c2 += (e.pose.y - truth.y) * (e.pose.y - truth.y);
+      ++n_c;
+    }
+    if (e.filter_updated && e.state == LocalizerState::Tracking) ++out.tracking_updates;
+    const Pose2 incr{ds, 0, 0};
+    truth = compose(truth, incr);
+    odo.step(incr, rng);
+    s += ds;
+    t += dt;
+  }
+  out.rms_cross = n_c ? std::sqrt(sum_c2 / n_c) : NAN;
+  return out;
+}
+
+LocalizerParams testParams() {
+  LocalizerParams p;
+  p.seed = 7;
+  return p;
+}
+}  // namespace
+
+// ------------------------------------------------------------------ eq. 5 and friends
+TEST(LaserYaw, HandComputed) {
+  const PathSegment path{0, 0, 10, 0};  // along +x
+  // Robot at (2, 0.5) facing +x, look-ahead 1.5: target (3.5, 0); yaw = 0 - atan2(-0.5, 1.5).
+  LaserYawResult r = laserYaw(2.0, 0.5, 0.0, path, 1.5);
+  EXPECT_NEAR(r.target_x, 3.5, 1e-12);
+  EXPECT_NEAR(r.target_y, 0.0, 1e-12);
+  EXPECT_NEAR(r.yaw, std::atan2(0.5, 1.5), 1e-12);  // +0.32175: points left of the target
+  EXPECT_NEAR(r.cross_track, 0.5, 1e-12);            // left of the line
+  EXPECT_NEAR(r.along, 2.0, 1e-12);
+  // Right of the line, heading 10 deg left: yaw = 10 deg - atan2(0.3, 1.5).
+  r = laserYaw(4.0, -0.3, 10 * kDeg, path, 1.5);
+  EXPECT_NEAR(r.yaw, 10 * kDeg - std::atan2(0.3, 1.5), 1e-12);
+  EXPECT_NEAR(r.cross_track, -0.3, 1e-12);
+  // A diagonal path (0,0)->(3,4), unit u = (0.6, 0.8); robot at (0, 1): along = 0.8,
+  // cross = 0.6*1 - 0.8*0 = 0.6 (left); target = (0.8+2)*u = (1.68, 2.24).
+  const PathSegment diag{0, 0, 3, 4};
+  r = laserYaw(0.0, 1.0, std::atan2(4, 3), diag, 2.0);
+  EXPECT_NEAR(r.along, 0.8, 1e-12);
+  EXPECT_NEAR(r.cross_track, 0.6, 1e-12);
+  EXPECT_NEAR(r.target_x, 1.68, 1e-12);
+  EXPECT_NEAR(r.target_y, 2.24, 1e-12);
+  EXPECT_NEAR(r.yaw, wrapAngle(std::atan2(4, 3) - std::atan2(2.24 - 1.0, 1.68)), 1e-12);
+  EXPECT_NEAR(crossTrack(0.0, 1.0, diag), 0.6, 1e-12);
+  // Path driven in -x: left of the direction is -y.
+  EXPECT_NEAR(crossTrack(5.0, -0.2, PathSegment{10, 0, 0, 0}), 0.2, 1e-12);
+  // Wrap: heading ~ +pi towards a target behind.
+  r = laserYaw(0.0, 0.0, M_PI - 0.1, path, 1.0);
+  EXPECT_NEAR(r.yaw, M_PI - 0.1, 1e-12);
+  r = laserYaw(0.0, 0.0, -M_PI + 0.1, PathSegment{0, 0, -1, 0.0}, 1.0);
+  EXPECT_NEAR(r.yaw, 0.1, 1e-12);
+}
+
+TEST(LaserYaw, RejectsBadInput) {
+  EXPECT_THROW(laserYaw(0, 0, 0, PathSegment{1, 1, 1, 1}, 1.0), std::invalid_argument);
+  EXPECT_THROW(laserYaw(0, 0, 0, PathSegment{0, 0, 1, 0}, -1.0), std::invalid_argument);
+  EXPECT_THROW(laserYaw(NAN, 0, 0, PathSegment{0, 0, 1, 0}, 1.0), std::invalid_argument);
+}
+
+TEST(ErrorEllipse, EigenDecomposition) {
+  double a, b, ang;
+  errorEllipse(0.04, 0.0, 0.01, &a, &b, &ang);
+  EXPECT_NEAR(a, 0.2, 1e-12);
+  EXPECT_NEAR(b, 0.1, 1e-12);
+  EXPECT_NEAR(ang, 0.0, 1e-12);
+  // Rotate diag(0.04, 0.01) by 30 deg: C = R D R^T.
+  const double c = std::cos(30 * kDeg), s = std::sin(30 * kDeg);
+  const double cxx = 0.04 * c * c + 0.01 * s * s, cyy = 0.04 * s * s + 0.01 * c * c, cxy = (0.04 - 0.01) * c * s;
+  errorEllipse(cxx, cxy, cyy, &a, &b, &ang);
+  EXPECT_NEAR(a, 0.2, 1e-12);
+  EXPECT_NEAR(b, 0.1, 1e-12);
+  EXPECT_NEAR(ang, 30 * kDeg, 1e-12);
+}
+
+TEST(Reliability, SignFixedEq12) {
+  // e = hypot(major, minor); R = (r_max - e) / (r_max - r_min), clamped.
+  EXPECT_DOUBLE_EQ(laserReliability(0.0, 0.0, 0.05, 0.25), 1.0);
+  EXPECT_DOUBLE_EQ(laserReliability(0.3, 0.4, 0.05, 0.25), 0.0);  // e = 0.5
+  EXPECT_NEAR(laserReliability(0.12, 0.09, 0.05, 0.25), (0.25 - 0.15) / 0.2, 1e-12);  // e = 0.15
+  // Falls as the ellipse grows (the sign PAPER_NOTES.md fixes).
+  EXPECT_GT(laserReliability(0.06, 0.03, 0.05, 0.25), laserReliability(0.12, 0.06, 0.05, 0.25));
+  // Match factor: (0.5 - 0.3) / (0.7 - 0.3) = 0.5.
+  EXPECT_NEAR(laserReliability(0.0, 0.0, 0.05, 0.25, 0.5, 0.3, 0.7), 0.5, 1e-12);
+  EXPECT_DOUBLE_EQ(laserReliability(0.0, 0.0, 0.05, 0.25, 0.2, 0.3, 0.7), 0.0);
+  EXPECT_DOUBLE_EQ(laserReliability(NAN, 0.0, 0.05, 0.25), 0.0);
+  EXPECT_THROW(laserReliability(0.1, 0.1, 0.3, 0.2), std::invalid_argument);
+}
+
+// ------------------------------------------------------------------ maps
+namespace {
+std::string tmpDir() {
+  char tmpl[] = "/tmp/cn_loc_testXXXXXX";
+  const char* d = mkdtemp(tmpl);
+  if (!d) throw std::runtime_error("mkdtemp failed");
+  return d;
+}
+}  // namespace
+
+TEST(GridMap, LoadsMapServerYamlAndPgm) {
+  const std::string dir = tmpDir();
+  // 4 x 3 image (row 0 = top). Grey values: 0 black, 254 white, 205 grey, 100 dark grey
+  // (p = (255-100)/255 = 0.61 -> unknown with the default 0.65 threshold, occupied at 0.6).
+  const uint8_t px[3][4] = {{0, 254, 205, 100}, {254, 254, 254, 254}, {0, 0, 254, 205}};
+  cv::Mat img(3, 4, CV_8U);
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 4; ++c) img.at<uint8_t>(r, c) = px[r][c];
+  ASSERT_TRUE(cv::imwrite(dir + "/m.pgm", img));
+  {
+    std::ofstream f(dir + "/m.yaml");
+    f << "# test map\nimage: m.pgm\nresolution: 0.5\norigin: [1.0, -2.0, 0.5235987755982988]\nnegate: 0\n"
+         "occupied_thresh: 0.65\nfree_thresh: 0.196\nmode: trinary\n";
+  }
+  OccupancyGridData g = loadMapYaml(dir + "/m.yaml");
+  ASSERT_EQ(g.width, 4);
+  ASSERT_EQ(g.height, 3);
+  EXPECT_DOUBLE_EQ(g.resolution, 0.5);
+  EXPECT_DOUBLE_EQ(g.origin_x, 1.0);
+  EXPECT_DOUBLE_EQ(g.origin_y, -2.0);
+  EXPECT_NEAR(g.origin_yaw, M_PI / 6, 1e-12);
+  // Grid row 0 is the image's bottom row {0, 0, 254, 205}.
+  const std::vector<int8_t> expect = {100, 100, 0, -1, 0, 0, 0, 0, 100, 0, -1, -1};
+  EXPECT_EQ(g.data, expect);
+
+  // negate: white is occupied; threshold 0.6 makes grey 100 (p = 100/255 = 0.39) free-ish.
+  {
+    std::ofstream f(dir + "/n.yaml");
+    f << "image: " << dir << "/m.pgm\nresolution: 0.5\norigin: [0, 0, 0]\nnegate: 1\n"
+         "occupied_thresh: 0.6\nfree_thresh: 0.4\n";
+  }
+  g = loadMapYaml(dir + "/n.yaml");
+  const std::vector<int8_t> expect_neg = {0, 0, 100, 100, 100, 100, 100, 100, 0, 100, 100, 0};
+  EXPECT_EQ(g.data, expect_neg);
+
+  // Origin with yaw: cell (col 2, row 1) centre is at grid (1.25, 0.75); in map it is
+  // origin + R(30 deg) * (1.25, 0.75).
+  g = loadMapYaml(dir + "/m.yaml");
+  GridMap map(g);
+  const double c = std::cos(M_PI / 6), s = std::sin(M_PI / 6);
+  const double mx = 1.0 + c * 1.25 - s * 0.75, my = -2.0 + s * 1.25 + c * 0.75;
+  EXPECT_EQ(map.valueAt(mx, my), 0);
+  const double ox = 1.0 + c * 0.25 - s * 0.25, oy = -2.0 + s * 0.25 + c * 0.25;  // cell (0,0)
+  EXPECT_EQ(map.valueAt(ox, oy), 100);
+  EXPECT_DOUBLE_EQ(map.distance(ox, oy), 0.0);
+  EXPECT_EQ(map.valueAt(0.0, 0.0), -1);  // off the grid (yaw rotates it away)
+
+  // Round trip through saveMapYaml.
+  saveMapYaml(loadMapYaml(dir + "/m.yaml"), dir + "/r.yaml", "r.pgm");
+  EXPECT_EQ(loadMapYaml(dir + "/r.yaml").data, expect);
+}
+
+TEST(GridMap, RejectsBadMaps) {
+  OccupancyGridData g;
+  EXPECT_THROW(g.validate(), std::invalid_argument);  // zero size
+  g.width = 2;
+  g.height = 2;
+  g.resolution = 0.0;
+  g.data.assign(4, 0);
+  EXPECT_THROW(g.validate(), std::invalid_argument);  // resolution
+  g.resolution = NAN;
+  EXPECT_THROW(g.validate(), std::invalid_argument);
+  g.resolution = 0.05;
+  g.data.assign(3, 0);
+  EXPECT_THROW(g.validate(), std::invalid_argument);  // size mismatch
+  g.data.assign(4, 0);
+  g.data[1] = -5;
+  EXPECT_THROW(g.validate(), std::invalid_argument);  // value
+  g.data[1] = 0;
+  EXPECT_NO_THROW(g.validate());
+  EXPECT_THROW(parseMapYaml("image: a.pgm\norigin: [0,0,0]\n"), std::invalid_argument);  // no resolution
+  EXPECT_THROW(parseMapYaml("image: a.pgm\nresolution: -1\norigin: [0,0,0]\n"), std::invalid_argument);
+  EXPECT_THROW(parseMapYaml("image: a.pgm\nresolution: 0.1\norigin: [0,0]\n"), std::invalid_argument);
+  EXPECT_THROW(parseMapYaml("image: a.pgm\nresolution: 0.1\norigin: [0,0,0]\nmode: scale\n"), std::invalid_argument);
+  EXPECT_THROW(loadMapYaml("/nonexistent/map.yaml"), std::runtime_error);
+  Localizer loc;
+  EXPECT_THROW(loc.setMap(OccupancyGridData{}), std::invalid_argument);
+  EXPECT_FALSE(loc.hasMap());
+}
+
+TEST(GridMap, RaycastKnownRanges) {
+  // 10 x 4 m box, 5 cm cells: walls 0.1 m thick. From (5, 2) facing +x the wall face is at
+  // x = 9.9 -> 4.9 m; facing +y at y = 3.9 -> 1.9 m; at 45 deg it hits y=3.9 after 1.9*sqrt2.
+  GridMap map(cn_test::rasterise(10.0, 4.0, 0.05, {}));
+  const auto r = map.raycast({5.0, 2.0, 0.0}, 0.0, M_PI / 4, 3, 20.0);
+  EXPECT_NEAR(r[0], 4.9, 1e-6);
+  EXPECT_NEAR(r[1], 1.9 * std::sqrt(2.0), 1e-6);
+  EXPECT_NEAR(r[2], 1.9, 1e-6);
+  const auto far = map.raycast({5.0, 2.0, 0.0}, 0.0, 0.1, 1, 3.0);
+  EXPECT_TRUE(std::isinf(far[0]));  // beyond range_max
+  EXPECT_NEAR(map.distance(5.0, 2.0), 1.9 / 0.05 * 0.05 + 0.025, 0.03);
+}
+
+// ------------------------------------------------------------------ params
+TEST(LocalizerParams, ValidateNamesTheField) {
+  LocalizerParams p;
+  EXPECT_NO_THROW(p.validate());
+  p.max_particles = 10;
+  try {
+    p.validate();
+    FAIL() << "expected a throw";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("max_particles"), std::string::npos) << e.what();
+  }
+  p = LocalizerParams{};
+  p.laser_sigma_hit = 0;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = LocalizerParams{};
+  p.r_max = p.r_min;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  p = LocalizerParams{};
+  p.recovery_alpha_fast = p.recovery_alpha_slow / 2;
+  EXPECT_THROW(p.validate(), std::invalid_argument);
+  LocalizerParams a, b;
+  EXPECT_FALSE(LocalizerParams::needsReinit(a, b));
+  b.laser_sigma_hit = 0.1;
+  EXPECT_FALSE(LocalizerParams::needsReinit(a, b));
+  b.max_particles = 1000;
+  EXPECT_TRUE(LocalizerParams::needsReinit(a, b));
+}
+
+// ------------------------------------------------------------------ filter
+TEST(Localizer, ConvergesFromGaussianPrior) {
+  Localizer loc(testParams());
+  const OccupancyGridData g = cn_test::defaultHouse();
+  loc.setMap(g);
+  GridMap map(g);
+  std::mt19937 rng(1);
+  // Start 7 m before the cross aisle (x 17-19): along the aisle only its opening and the
+  // row ends fix x, so the along-track error shrinks once it is in range.
+  const Pose2 truth{10.0, 5.75, 0.0};
+  // Prior 0.4 m / 0.3 m / 10 deg off, sigma 0.5 m / 0.5 m / 0.25 rad.
+  loc.initGaussian(truth.x + 0.4, truth.y - 0.3, 10 * kDeg, 0.25, 0.25, 0.0625);
+  EXPECT_EQ(loc.state(), LocalizerState::Initializing);
+  const DriveResult r = drive(loc, map, truth, 12.0, rng);
+  EXPECT_EQ(r.last.state, LocalizerState::Tracking);
+  EXPECT_LT(r.max_xy_err_after_settle, 0.25);
+  EXPECT_LT(r.max_yaw_err_after_settle, 3 * kDeg);
+  EXPECT_LT(r.rms_cross, 0.05);
+  EXPECT_LT(r.last.ellipse_major, 0.2);
+  EXPECT_GT(r.last.match_score, 0.8);
+  EXPECT_GT(r.last.reliability, 0.3);
+  EXPECT_LE(r.last.particles, 1000);  // KLD shrank the set from 5000
+  std::printf("[gaussian] max xy err %.3f m, max yaw err %.2f deg, cross rms %.3f m, particles %d, "
+              "ellipse %.3f/%.3f m, match %.2f, R %.2f\n",
+              r.max_xy_err_after_settle, r.max_yaw_err_after_settle / kDeg, r.rms_cross, r.last.particles,
+              r.last.ellipse_major, r.last.ellipse_minor, r.last.match_score, r.last.reliability);
+}
+
+TEST(Localizer, GlobalLocalizationInUniqueRoom) {
+  LocalizerParams p = testParams();
+  p.max_particles = 8000;
+  Localizer loc(p);
+  const OccupancyGridData g = cn_test::uniqueRoom();
+  loc.setMap(g);
+  GridMap map(g);
+  std::mt19937 rng(2);
+  loc.initGlobal();
+  EXPECT_EQ(loc.particles().size(), 8000u);
+  // Drive 6 m along y = 3 starting at x = 4 facing +x (free in uniqueRoom).
+  const Pose2 start{3.8, 3.0, 0.0};
+  const DriveResult r = drive(loc, map, start, 4.2, rng, ScanNoise{}, 3.0);
+  const Pose2 end = compose(start, {r.last.pose.x - start.x, 0, 0});  // unused: compare below
+  (void)end;
+  EXPECT_EQ(r.last.state, LocalizerState::Tracking);
+  EXPECT_LT(r.max_xy_err_after_settle, 0.2);
+  EXPECT_LT(r.max_yaw_err_after_settle, 3 * kDeg);
+  std::printf("[global] final pose (%.3f, %.3f, %.2f deg), max err after 4 m %.3f m / %.2f deg, particles %d\n",
+              r.last.pose.x, r.last.pose.y, r.last.pose.yaw / kDeg, r.max_xy_err_after_settle,
+              r.max_yaw_err_after_settle / kDeg, r.last.particles);
+}
+
+TEST(Localizer, RecoversAfterKidnap) {
+  LocalizerParams p = testParams();
+  p.max_particles = 8000;
+  Localizer loc(p);
+  const OccupancyGridData g = cn_test::uniqueRoom();
+  loc.setMap(g);
+  GridMap map(g);
+  std::mt19937 rng(3);
+  loc.initGaussian(3.8, 3.0, 0.0, 0.01, 0.01, 0.005);
+  cn_test::Odometry odo;  // continuous across the kidnap
+  DriveResult r = drive(loc, map, {3.8, 3.0, 0.0}, 1.5, rng, ScanNoise{}, 2.0, 0.5, 0.0, &odo);
+  ASSERT_EQ(r.last.state, LocalizerState::Tracking);
+  // Kidnap: the robot is carried to (7.0, 2.0) facing +y; odometry knows nothing.
+  const Pose2 kid{5.5, 1.0, M_PI / 2};  // carried away; odometry knows nothing
+  r = drive(loc, map, kid, 2.5, rng, ScanNoise{}, 1e9, 0.5, 100.0, &odo);
+  const bool left_tracking = r.last.state != LocalizerState::Tracking;
+  const bool went_lost_or_wrong = true;
+  (void)went_lost_or_wrong;
+  // Then keep driving up to 6 m: the estimate must come back onto the truth.
+  std::mt19937 rng2(4);
+  r = drive(loc, map, compose(kid, {2.5, 0, 0}), 2.0, rng2, ScanNoise{}, 1.0, 0.5, 200.0, &odo);
+  std::printf("[kidnap] state after the kidnap leg: %s\n", left_tracking ? "left Tracking" : "still Tracking");
+  EXPECT_EQ(r.last.state, LocalizerState::Tracking);
+  EXPECT_LT(r.max_xy_err_after_settle, 0.25);
+  std::printf("[kidnap] after recovery: max err %.3f m / %.2f deg, particles %d, w_slow %.3f w_fast %.3f\n",
+              r.max_xy_err_after_settle, r.max_yaw_err_after_settle / kDeg, r.last.particles, r.last.w_slow,
+              r.last.w_fast);
+}
+
+TEST(Localizer, DegradedScanLowersReliability) {
+  // Same drive twice: clean 541-beam scans vs degraded (only every 9th beam has a return,
+  // 30 % phantom short returns, 5 cm noise). The degraded run must have a larger mean
+  // ellipse, a lower match score and a lower reliability.
+  const OccupancyGridData g = cn_test::defaultHouse();
+  GridMap map(g);
+  auto run = [&](const ScanNoise& nz, double* ellipse, double* match, double* rel) {
+    Localizer loc(testParams());
+    loc.setMap(g);
+    std::mt19937 rng(5);
+    loc.initGaussian(6.0, 5.75, 0.0, 0.01, 0.01, 0.003);
+    const Laser L;
+    cn_test::Odometry odo;
+    Pose2 truth{6.0, 5.75, 0.0};
+    double se = 0, sm = 0, sr = 0;
+    int n = 0;
+    for (int k = 0; k < 300; ++k) {
+      const auto r = cn_test::makeScan(map, truth, L, nz, rng);
+      const auto e = loc.update(odo.pose, cn_test::scanInput(r, L, k * 0.04), {L.x, L.y, L.yaw});
+      if (k > 100 && e.filter_updated) {
+        se += std::hypot(e.ellipse_major, e.ellipse_minor);
+        sm += e.match_score;
+        sr += e.reliability;
+        ++n;
+      }
+      truth = compose(truth, {0.02, 0, 0});
+      odo.step({0.02, 0, 0}, rng);
+    }
+    ASSERT_GT(n, 10);
+    *ellipse = se / n;
+    *match = sm / n;
+    *rel = sr / n;
+  };
+  double e_clean, m_clean, r_clean, e_bad, m_bad, r_bad;
+  run(ScanNoise{}, &e_clean, &m_clean, &r_clean);
+  ScanNoise bad;
+  bad.keep_every = 9;
+  bad.phantom = 0.3;
+  bad.sigma = 0.05;
+  run(bad, &e_bad, &m_bad, &r_bad);
+  std::printf("[degraded] ellipse %.4f -> %.4f m, match %.3f -> %.3f, reliability %.3f -> %.3f\n", e_clean, e_bad,
+              m_clean, m_bad, r_clean, r_bad);
+  EXPECT_GT(e_bad, e_clean);
+  EXPECT_LT(m_bad, m_clean);
+  EXPECT_LT(r_bad, r_clean);
+}
+
+TEST(Localizer, BadInputRejectedWithoutStateChange) {
+  Localizer loc(testParams());
+  const Laser L;
+  std::vector<float> ranges(L.n, 3.0f);
+  ScanInput s = cn_test::scanInput(ranges, L, 1.0);
+  EXPECT_EQ(loc.update({}, s, {}).reason, "no map");
+  const OccupancyGridData g = cn_test::defaultHouse();
+  loc.setMap(g);
+  EXPECT_EQ(loc.update({}, s, {}).reason, "not initialised");
+  loc.initGaussian(4.0, 5.75, 0.0, 0.01, 0.01, 0.003);
+  GridMap map(g);
+  std::mt19937 rng(6);
+  const auto good = cn_test::makeScan(map, {4.0, 5.75, 0.0}, L, ScanNoise{}, rng);
+  LocalizerEstimate first = loc.update({}, cn_test::scanInput(good, L, 1.0), {L.x, L.y, L.yaw});
+  ASSERT_TRUE(first.valid) << first.reason;
+  const std::vector<Pose2> before = loc.particles();
+  const Pose2 moved{0.5, 0, 0};  // enough motion that a good scan would update the filter
+
+  auto expectRejected = [&](const ScanInput& in, const Pose2& odom, const Pose2& laser, const char* what) {
+    const LocalizerEstimate e = loc.update(odom, in, laser);
+    EXPECT_FALSE(e.valid) << what;
+    EXPECT_FALSE(e.filter_updated) << what;
+    EXPECT_FALSE(e.reason.empty()) << what;
+    const auto after = loc.particles();
+    ASSERT_EQ(after.size(), before.size()) << what;
+    for (size_t i = 0; i < after.size(); i += 97) {
+      EXPECT_EQ(after[i].x, before[i].x) << what;
+      EXPECT_EQ(after[i].yaw, before[i].yaw) << what;
+    }
+    std::printf("  rejected (%s): %s\n", what, e.reason.c_str());
+  };
+  ScanInput bad = cn_test::scanInput(good, L, 2.0);
+  bad.n = 0;
+  expectRejected(bad, moved, {L.x, L.y, L.yaw}, "empty");
+  bad = cn_test::scanInput(good, L, 2.0);
+  bad.angle_increment = 0;
+  expectRejected(bad, moved, {L.x, L.y, L.yaw}, "zero increment");
+  bad.angle_increment = -L.inc;
+  expectRejected(bad, moved, {L.x, L.y, L.yaw}, "negative increment");
+  bad = cn_test::scanInput(good, L, 2.0);
+  bad.n = 300;  // angle_max says 541
+  expectRejected(bad, moved, {L.x, L.y, L.yaw}, "size mismatch");
+  expectRejected(cn_test::scanInput(good, L, 0.5), moved, {L.x, L.y, L.yaw}, "older stamp");
+  std::vector<float> junk(L.n);
+  for (int i = 0; i < L.n; ++i) junk[i] = (i % 3 == 0) ? NAN : (i % 3 == 1 ? INFINITY : -1.0f);
+  expectRejected(cn_test::scanInput(junk, L, 2.0), moved, {L.x, L.y, L.yaw}, "no valid returns");
+  expectRejected(cn_test::scanInput(good, L, 2.0), {NAN, 0, 0}, {L.x, L.y, L.yaw}, "NaN odometry");
+  expectRejected(cn_test::scanInput(good, L, 2.0), moved, {INFINITY, 0, 0}, "inf laser pose");
+  bad = cn_test::scanInput(good, L, 2.0);
+  bad.range_max = 0;
+  expectRejected(bad, moved, {L.x, L.y, L.yaw}, "range_max 0");
+
+  // Partly bad ranges are fine: NaN/inf/negative count as no return.
+  std::vector<float> mixed = good;
+  for (int i = 0; i < L.n; i += 4) mixed[i] = (i % 8) ? NAN : -2.0f;
+  const LocalizerEstimate e = loc.update(moved, cn_test::scanInput(mixed, L, 2.0), {L.x, L.y, L.yaw});
+  EXPECT_TRUE(e.valid) << e.reason;
+  EXPECT_TRUE(e.filter_updated);
+  EXPECT_LT(e.beams_used, 60);
+  EXPECT_GT(e.beams_used, 30);
+
+  // Bad init and bad params are refused.
+  EXPECT_THROW(loc.initGaussian(NAN, 0, 0, 1, 1, 1), std::invalid_argument);
+  EXPECT_THROW(loc.initGaussian(0, 0, 0, -1, 1, 1), std::invalid_argument);
+  LocalizerParams p = loc.params();
+  p.kld_err = 0;
+  EXPECT_THROW(loc.setParams(p), std::invalid_argument);
+  EXPECT_EQ(loc.params().kld_err, LocalizerParams{}.kld_err);
+}
+
+TEST(Localizer, SkipsFilterUntilMotionAndCarriesPoseByOdometry) {
+  Localizer loc(testParams());
+  const OccupancyGridData g = cn_test::defaultHouse();
+  loc.setMap(g);
+  GridMap map(g);
+  std::mt19937 rng(8);
+  loc.initGaussian(4.0, 5.75, 0.0, 0.0025, 0.0025, 0.001);
+  const Laser L;
+  const auto r = cn_test::makeScan(map, {4.0, 5.75, 0.0}, L, ScanNoise{}, rng);
+  auto e = loc.update({0, 0, 0}, cn_test::scanInput(r, L, 0.0), {L.x, L.y, L.yaw});
+  EXPECT_TRUE(e.filter_updated);  // first scan always
+  const Pose2 p0 = e.pose;
+  e = loc.update({0.05, 0, 0}, cn_test::scanInput(r, L, 0.04), {L.x, L.y, L.yaw});  // < update_min_d
+  EXPECT_TRUE(e.valid);
+  EXPECT_FALSE(e.filter_updated);
+  EXPECT_EQ(e.reason, "no_motion");
+  EXPECT_NEAR(e.pose.x - p0.x, 0.05 * std::cos(p0.yaw), 1e-9);  // carried by odometry
+  e = loc.update({0.15, 0, 0}, cn_test::scanInput(r, L, 0.08), {L.x, L.y, L.yaw});
+  EXPECT_TRUE(e.filter_updated);
+  // Re-init on a structural change keeps the estimate.
+  LocalizerParams p = loc.params();
+  p.max_particles = 2000;
+  EXPECT_TRUE(loc.setParams(p));
+  EXPECT_EQ(loc.particles().size(), 2000u);
+  EXPECT_EQ(loc.state(), LocalizerState::Initializing);
+}

@@ -1,0 +1,2 @@
+#include <gtest/gtest.h>
+TEST(LocalizerMrpt, Placeholder) { GTEST_SKIP() << "written next"; }
