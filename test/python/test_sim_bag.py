@@ -122,7 +122,7 @@ def test_rosbag_info(bags, tmp_path):
     exe = "/usr/bin/rosbag"
     if not os.path.exists(exe):
         pytest.skip("Debian's /usr/bin/rosbag is not installed")
-    from _sim_ros import ros_env
+    from test_sim_rosutil import ros_env
     out = subprocess.run([exe, "info", "--yaml", bags["a"].path], env=ros_env(tmp_path), capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0, out.stderr
@@ -136,7 +136,7 @@ def test_rosbag_info(bags, tmp_path):
 def test_rosbag_play(bags, tmp_path):
     if not (os.path.exists("/usr/bin/roscore") and os.path.exists("/usr/bin/rosbag")):
         pytest.skip("roscore / rosbag not installed")
-    from _sim_ros import roscore
+    from test_sim_rosutil import roscore
     with roscore(tmp_path) as env:
         echo = subprocess.Popen(["/usr/bin/rostopic", "echo", "-n", "1", "/scan/header/frame_id"], env=env,
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -36,7 +36,7 @@ def test_node_imports_with_debian_python():
 def test_node_live(tmp_path):
     if not os.path.exists("/usr/bin/roscore"):
         pytest.skip("roscore not installed")
-    from _sim_ros import roscore
+    from test_sim_rosutil import roscore
     with roscore(tmp_path) as env:
         env["PYTHONPATH"] = os.path.join(ROOT, "src")
         node = subprocess.Popen(["/usr/bin/python3", NODE, "_scenario:=nominal", "_seed:=0", "_realtime_factor:=2.0"],

@@ -1,4 +1,4 @@
-"""Helpers for the sim tests that need Debian's ROS tools (roscore, rosbag)."""
+"""Helpers (no tests) for the sim tests that need Debian's ROS tools (roscore, rosbag)."""
 import contextlib
 import os
 import shutil
