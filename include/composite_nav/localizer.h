@@ -93,6 +93,7 @@ struct LocalizerParams {
   double lost_match = 0.3;              ///< match score below which an update counts as bad
   int lost_updates = 5;                 ///< consecutive bad updates (or a major axis > lost_xy_std) -> Lost
   double lost_xy_std = 1.0;             ///< m
+  double lost_likelihood_ratio = 0.5;   ///< w_fast / w_slow below this (recovery enabled) -> Lost
   // Reliability (eq. 11-12, sign fixed); see doc/LOCALIZER.md for how the bounds were measured.
   double r_min = 0.03;       ///< m, ellipse size sqrt(major^2+minor^2) at or below which R = 1
   double r_max = 0.30;       ///< m, at or above which R = 0

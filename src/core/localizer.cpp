@@ -18,6 +18,8 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <cstdio>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "composite_nav/angles.h"
@@ -82,6 +84,8 @@ void LocalizerParams::validate() const {
   req(fin(lost_match) && lost_match >= 0 && lost_match <= 1, "lost_match", "must be in [0, 1]");
   req(lost_updates >= 1, "lost_updates", "must be >= 1");
   req(fin(lost_xy_std) && lost_xy_std > converged_xy_std, "lost_xy_std", "must be > converged_xy_std");
+  req(fin(lost_likelihood_ratio) && lost_likelihood_ratio >= 0 && lost_likelihood_ratio < 1, "lost_likelihood_ratio",
+      "must be in [0, 1)");
   req(fin(r_min) && r_min >= 0, "r_min", "must be >= 0");
   req(fin(r_max) && r_max > r_min, "r_max", "must be > r_min");
   req(fin(match_min) && match_min >= 0 && match_min <= 1, "match_min", "must be in [0, 1]");
@@ -360,9 +364,17 @@ void Localizer::updateState(double match, double major, double yaw_std, bool wit
     case State::Lost:
       if (good_updates_ >= params_.converged_updates) state_ = State::Tracking;
       break;
-    case State::Tracking:
-      if (bad_updates_ >= params_.lost_updates || major > params_.lost_xy_std) state_ = State::Lost;
+    case State::Tracking: {
+      // A sudden drop of the scan likelihood against its long-term average (amcl's recovery
+      // signal) also means lost: a kidnapped robot may still match part of the map.
+      const bool likelihood_drop = params_.recovery_alpha_slow > 0.0 && w_slow_ > 0.0 &&
+                                   w_fast_ < params_.lost_likelihood_ratio * w_slow_;
+      if (bad_updates_ >= params_.lost_updates || major > params_.lost_xy_std || likelihood_drop) {
+        state_ = State::Lost;
+        good_updates_ = 0;
+      }
       break;
+    }
     default:
       break;
   }
@@ -543,11 +555,14 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
                                ? std::min<size_t>(static_cast<size_t>(p_inject * P.max_particles),
                                                   static_cast<size_t>(P.max_particles))
                                : static_cast<size_t>(p_inject * N);
-      double max_lw = -1e300;
-      for (const auto& p : parts) max_lw = std::max(max_lw, p.log_w);
-      double sum = 0.0;
-      for (const auto& p : parts) sum += std::exp(p.log_w - max_lw);
-      const double log_mean = max_lw + std::log(sum / N);
+      // Weights are normalised (best = 0). An injected sample is weighted by its own scan
+      // likelihood relative to the best particle's, as if both had the same prior share:
+      // a random sample where the scan fits takes over at the next resampling, one where it
+      // does not is negligible.
+      size_t best = 0;
+      for (size_t k = 1; k < N; ++k)
+        if (parts[k].log_w > parts[best].log_w) best = k;
+      const double ll_best = pf_->logLik(parts[best].d.x, parts[best].d.y, parts[best].d.phi);
       std::uniform_int_distribution<size_t> cell(0, I.free_cells.size() - 1);
       std::uniform_int_distribution<size_t> pick(0, N - 1);
       std::uniform_real_distribution<double> u01(0.0, 1.0);
@@ -557,7 +572,7 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
         const int c = I.free_cells[cell(I.rng)];
         const double gx = ((c % W) + u01(I.rng)) * res, gy = ((c / W) + u01(I.rng)) * res;
         const double ga = (2 * u01(I.rng) - 1) * M_PI;
-        const double lw = log_mean + opts.powFactor * pf_->logLik(gx, gy, ga);
+        const double lw = parts[best].log_w + opts.powFactor * (pf_->logLik(gx, gy, ga) - ll_best);
         if (P.kld_adaptive) {
           parts.emplace_back();
           parts.back().d = mrpt::math::TPose2D(gx, gy, ga);
