@@ -1,0 +1,71 @@
+<!-- Real robot: Clearpath Jackal, Orbbec Astra Pro (colour), SICK LMS111. One nodelet manager
+     with the vision, localizer and fusion nodelets (zero-copy between them).
+     roslaunch composite_nav jackal.launch map_file:=/path/house.yaml route_file:=/path/route.yaml
+     With a twist_mux: cmd_vel:=/composite_nav/cmd_vel. -->
+<launch>
+  <arg name="manager" default="composite_nav_manager"/>
+  <arg name="image" default="/camera/color/image_raw" doc="Astra colour image"/>
+  <arg name="camera_info" default="/camera/color/camera_info"/>
+  <arg name="scan" default="/scan" doc="LMS111"/>
+  <arg name="odom" default="/jackal_velocity_controller/odom"/>
+  <arg name="map_file" doc="map_server YAML of the house (origin at the south-west floor corner)"/>
+  <arg name="route_file" doc="route YAML (config/routes/*.yaml format)"/>
+  <arg name="mode" default="0" doc="0 fusion, 1 vision_only, 2 laser_only"/>
+  <arg name="reliability_model" default="1" doc="0 paper, 1 improved"/>
+  <arg name="cmd_vel" default="/cmd_vel" doc="/composite_nav/cmd_vel for a twist_mux"/>
+  <arg name="wrapper_mode" default="false" doc="true: correct cmd_vel_in from an upstream planner"/>
+  <arg name="cmd_vel_in" default="/composite_nav/cmd_vel_in"/>
+  <arg name="nav_line" default="0" doc="vision: 0 left, 1 right (both lines are published; the route picks)"/>
+  <!-- Camera mounting in base_link (doc/CONVENTIONS.md) -->
+  <arg name="cam_x" default="0.20"/>
+  <arg name="cam_y" default="0.0"/>
+  <arg name="cam_z" default="0.50"/>
+  <arg name="cam_pitch" default="0.40" doc="rad, positive looks down"/>
+  <arg name="cam_roll" default="0.0"/>
+  <arg name="floor_calibration" default="" doc="YAML from scripts/calibrate_floor (overrides the mounting)"/>
+  <arg name="vision_params" default=""/>
+  <arg name="localizer_params" default="" doc="optional YAML of localizer parameters"/>
+  <arg name="fusion_params" default="$(find composite_nav)/config/fusion.yaml"/>
+
+  <node pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen">
+    <param name="num_worker_threads" value="4"/>
+  </node>
+
+  <include file="$(find composite_nav)/launch/vision.launch">
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="start_manager" value="false"/>
+    <arg name="image" value="$(arg image)"/>
+    <arg name="camera_info" value="$(arg camera_info)"/>
+    <arg name="nav_line" value="$(arg nav_line)"/>
+    <arg name="cam_x" value="$(arg cam_x)"/>
+    <arg name="cam_y" value="$(arg cam_y)"/>
+    <arg name="cam_z" value="$(arg cam_z)"/>
+    <arg name="cam_pitch" value="$(arg cam_pitch)"/>
+    <arg name="cam_roll" value="$(arg cam_roll)"/>
+    <arg name="floor_calibration" value="$(arg floor_calibration)"/>
+    <arg name="params" value="$(arg vision_params)"/>
+  </include>
+
+  <node pkg="nodelet" type="nodelet" name="localizer" args="load composite_nav/LocalizerNodelet $(arg manager)" output="screen">
+    <remap from="scan" to="$(arg scan)"/>
+    <remap from="odom" to="$(arg odom)"/>
+    <remap from="amcl_pose" to="/composite_nav/amcl_pose"/>
+    <remap from="laser_yaw" to="/composite_nav/laser_yaw"/>
+    <param name="map_file" value="$(arg map_file)"/>
+    <param name="route_file" value="$(arg route_file)"/>
+    <rosparam if="$(eval localizer_params != '')" command="load" file="$(arg localizer_params)"/>
+  </node>
+
+  <include file="$(find composite_nav)/launch/fusion.launch">
+    <arg name="manager" value="$(arg manager)"/>
+    <arg name="start_manager" value="false"/>
+    <arg name="route_file" value="$(arg route_file)"/>
+    <arg name="odom" value="$(arg odom)"/>
+    <arg name="cmd_vel" value="$(arg cmd_vel)"/>
+    <arg name="cmd_vel_in" value="$(arg cmd_vel_in)"/>
+    <arg name="mode" value="$(arg mode)"/>
+    <arg name="reliability_model" value="$(arg reliability_model)"/>
+    <arg name="wrapper_mode" value="$(arg wrapper_mode)"/>
+    <arg name="params" value="$(arg fusion_params)"/>
+  </include>
+</launch>
