@@ -1,4 +1,4 @@
-<!-- Fusion nodelet: aisle_observation + laser_yaw + odom -> cmd_vel + composite_nav/FusionState.
+<!-- Fusion nodelet (node fusion_nav: a node named like its topic "fusion" loses that remap in nodelet load): aisle_observation + laser_yaw + odom -> cmd_vel + composite_nav/FusionState.
      roslaunch composite_nav fusion.launch route_file:=$(rospack find composite_nav)/config/routes/sim_aisle1.yaml
      Parameters: cfg/Fusion.cfg (defaults), config/fusion.yaml (deployment values), args below last. -->
 <launch>
@@ -18,7 +18,7 @@
   <arg name="params" default="$(find composite_nav)/config/fusion.yaml" doc="YAML of Fusion.cfg values"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
-  <node pkg="nodelet" type="nodelet" name="fusion" args="load composite_nav/FusionNodelet $(arg manager)" output="screen">
+  <node pkg="nodelet" type="nodelet" name="fusion_nav" args="load composite_nav/FusionNodelet $(arg manager)" output="screen">
     <remap from="aisle_observation" to="$(arg observation)"/>
     <remap from="laser_yaw" to="$(arg laser_yaw)"/>
     <remap from="odom" to="$(arg odom)"/>

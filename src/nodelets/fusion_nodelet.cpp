@@ -15,6 +15,7 @@
 #include <ros/ros.h>
 
 #include <cmath>
+#include <cstdio>
 #include <memory>
 #include <mutex>
 
@@ -269,6 +270,14 @@ class FusionNodelet : public nodelet::Nodelet {
 
     double v = out.v, w = out.w;
     std::string reason = std::string(phaseName(out.phase)) + ": " + out.reason;
+    if (out.phase == NavPhase::Stopping) {
+      // Say which source is missing and for how long (the core only says that none is usable).
+      char buf[96];
+      auto age = [&](double rx) { return rx > 0 ? now - rx : -1.0; };
+      std::snprintf(buf, sizeof buf, " (vision last %.1f s ago, laser last %.1f s ago; -1 = never)",
+                    age(last_vision_rx_), age(last_laser_rx_));
+      reason += buf;
+    }
     if (wrapper_mode_) {
       if (now - last_cmd_in_rx_ > kCmdInTimeout) {
         v = w = 0.0;

@@ -15,7 +15,21 @@ Parameters (private):
     tf_rate:     {parent, child, min_rate}
     reconfigure: {server, param, value, at (sim s after start), topic, field, expect}
                  sets a dynamic_reconfigure parameter mid-run and requires `field` of
-                 messages on `topic` to equal `expect` afterwards
+                 messages on `topic` to equal `expect` afterwards (optional `type`, e.g.
+                 composite_nav/FusionState, when the topic may not be advertised yet)
+    cmd_vel:     {topic (geometry_msgs/Twist), windows: [{from, to, min_rate, min_v, max_v,
+                  max_abs_w}]}: in each window (sim s after start, by receive time) the
+                 command keeps arriving at >= min_rate Hz and stays within the bounds given
+    stop:        {topic (Twist), cut_at, stop_within, until (inf), max_v (0.01), max_abs_w (0.05),
+                  min_ramp_msgs (0)}: from cut_at + stop_within to until every command is below the
+                 bounds; between cut_at and then at least min_ramp_msgs commands lie strictly
+                 between the last speed before the cut and max_v (a ramp, not a step)
+    state:       {topic (composite_nav/FusionState), windows: [{from, to, field (reason),
+                  contains | equals, min_fraction (1.0)}]}: a field of the fusion output
+    reach:       {along_end, by, line_offset (m, expected line = ~line shifted left by this),
+                  max_lateral, along_from (0)}: the ground truth gets within along_tol (0.3) of
+                 along_end before `by` (sim s), keeping |lateral error| <= max_lateral while
+                 along_from <= along <= along_end
 """
 import math
 import sys
@@ -117,11 +131,21 @@ class Checker(unittest.TestCase):
                 import rostopic
                 s["done"] = False
                 s["after"] = []
-                typ = rostopic.get_topic_type(c["topic"], blocking=False)[0]
+                typ = c.get("type") or rostopic.get_topic_type(c["topic"], blocking=False)[0]
                 cls = roslib.message.get_message_class(typ) if typ else None
                 if cls is None:
                     from composite_nav.msg import AisleObservation as cls  # the usual target
                 rospy.Subscriber(c["topic"], cls, lambda m, s=s: s["msgs"].append(m), queue_size=1000)
+            elif kind in ("cmd_vel", "stop"):
+                from geometry_msgs.msg import Twist
+                rospy.Subscriber(c["topic"], Twist,
+                                 lambda m, s=s: s["msgs"].append((rospy.get_rostime().to_sec(), m)), queue_size=1000)
+            elif kind == "state":
+                from composite_nav.msg import FusionState
+                rospy.Subscriber(c["topic"], FusionState,
+                                 lambda m, s=s: s["msgs"].append((rospy.get_rostime().to_sec(), m)), queue_size=1000)
+            elif kind == "reach":
+                pass  # ground truth only
             else:
                 self.fail("unknown check kind %r" % kind)
             state.append(s)
@@ -203,6 +227,96 @@ class Checker(unittest.TestCase):
                 rospy.loginfo("reconfigure %s=%s: %d msgs after, %s values %s", c["param"], c["value"], len(after),
                               c["field"], sorted(set(got)))
                 self.assertTrue(all(v == c["expect"] for v in got), "%s not applied: %s" % (c["param"], set(got)))
+
+            elif kind == "cmd_vel":
+                self.check_cmd_vel(c, msgs, t_first)
+            elif kind == "stop":
+                self.check_stop(c, msgs, t_first)
+            elif kind == "state":
+                self.check_state(c, msgs, t_first)
+            elif kind == "reach":
+                self.check_reach(c, truth, line)
+
+    @staticmethod
+    def _window(msgs, t_first, w):
+        return [m for (t, m) in msgs if w["from"] <= t - t_first < w["to"]]
+
+    def check_cmd_vel(self, c, msgs, t_first):
+        for w in c["windows"]:
+            sel = self._window(msgs, t_first, w)
+            span = w["to"] - w["from"]
+            rate = len(sel) / span if span > 0 else 0.0
+            vs = [m.linear.x for m in sel]
+            ws = [abs(m.angular.z) for m in sel]
+            rospy.loginfo("cmd_vel %s [%.1f, %.1f): %d msgs (%.1f Hz), v in [%s, %s], max |w| %s", c["topic"],
+                          w["from"], w["to"], len(sel), rate, min(vs) if vs else None, max(vs) if vs else None,
+                          max(ws) if ws else None)
+            self.assertGreaterEqual(rate, w.get("min_rate", 0.0), "cmd_vel stopped coming in [%.1f, %.1f)"
+                                    % (w["from"], w["to"]))
+            if "min_v" in w:
+                self.assertTrue(vs and min(vs) >= w["min_v"], "v below %.3f in [%.1f, %.1f): %s"
+                                % (w["min_v"], w["from"], w["to"], min(vs) if vs else None))
+            if "max_v" in w:
+                self.assertTrue(not vs or max(vs) <= w["max_v"], "v above %.3f in [%.1f, %.1f): %s"
+                                % (w["max_v"], w["from"], w["to"], max(vs) if vs else None))
+            if "max_abs_w" in w:
+                self.assertTrue(not ws or max(ws) <= w["max_abs_w"], "|w| above %.3f in [%.1f, %.1f)"
+                                % (w["max_abs_w"], w["from"], w["to"]))
+
+    def check_stop(self, c, msgs, t_first):
+        cut, within = c["cut_at"], c["stop_within"]
+        max_v, max_w = c.get("max_v", 0.01), c.get("max_abs_w", 0.05)
+        before = [m.linear.x for (t, m) in msgs if t - t_first < cut]
+        ramp = [m.linear.x for (t, m) in msgs if cut <= t - t_first < cut + within]
+        until = c.get("until", float("inf"))
+        after = [m for (t, m) in msgs if cut + within <= t - t_first < until]
+        v0 = before[-1] if before else 0.0
+        n_ramp = len([v for v in ramp if max_v < abs(v) < abs(v0) - 1e-6])
+        rospy.loginfo("stop %s: v before cut %.3f, %d ramp commands (%d intermediate), %d after, max |v| after %s",
+                      c["topic"], v0, len(ramp), n_ramp, len(after),
+                      max([abs(m.linear.x) for m in after]) if after else None)
+        self.assertTrue(after, "no commands after the stop deadline (cmd_vel must keep coming)")
+        self.assertTrue(all(abs(m.linear.x) <= max_v and abs(m.angular.z) <= max_w for m in after),
+                        "robot not stopped %.1f s after the cut" % within)
+        self.assertGreaterEqual(n_ramp, c.get("min_ramp_msgs", 0), "speed did not ramp down (step to zero?)")
+
+    def check_state(self, c, msgs, t_first):
+        for w in c["windows"]:
+            sel = self._window(msgs, t_first, w)
+            field = w.get("field", "reason")
+            vals = [getattr(m, field) for m in sel]
+            if "contains" in w:
+                ok = [w["contains"] in v for v in vals]
+            else:
+                ok = [v == w["equals"] for v in vals]
+            frac = sum(ok) / float(len(ok)) if ok else 0.0
+            rospy.loginfo("state %s [%.1f, %.1f): %d msgs, %s %s %r: %.2f (values %s)", c["topic"], w["from"],
+                          w["to"], len(vals), field, "contains" if "contains" in w else "==",
+                          w.get("contains", w.get("equals")), frac, sorted(set(map(str, vals)))[:5])
+            self.assertTrue(vals, "no %s messages in [%.1f, %.1f)" % (c["topic"], w["from"], w["to"]))
+            self.assertGreaterEqual(frac, w.get("min_fraction", 1.0), "%s in [%.1f, %.1f): %s"
+                                    % (field, w["from"], w["to"], sorted(set(map(str, vals)))[:5]))
+
+    def check_reach(self, c, truth, line):
+        with truth.lock:
+            ts, poses = list(truth.t), list(truth.pose)
+        self.assertTrue(ts, "no ground truth")
+        t0 = ts[0]
+        end, tol = c["along_end"], c.get("along_tol", 0.3)
+        reached, worst, n = None, 0.0, 0
+        for t, (x, y, _) in zip(ts, poses):
+            along = line.d[0] * (x - line.p[0]) + line.d[1] * (y - line.p[1])
+            if reached is None and along >= end - tol:
+                reached = t - t0
+            if c.get("along_from", 0.0) <= along <= end:
+                worst = max(worst, abs(line.offset(x, y) - c.get("line_offset", 0.0)))
+                n += 1
+        rospy.loginfo("reach: along_end %.2f reached at %s s (limit %.1f), max |lateral error| %.3f m over %d samples",
+                      end, None if reached is None else round(reached, 2), c["by"], worst, n)
+        self.assertIsNotNone(reached, "the aisle end was never reached")
+        self.assertLessEqual(reached, c["by"], "reached the aisle end too late")
+        self.assertGreater(n, 0)
+        self.assertLessEqual(worst, c["max_lateral"], "left the lateral bound")
 
 
 if __name__ == "__main__":
