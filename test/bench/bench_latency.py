@@ -1,0 +1,287 @@
+#!/usr/bin/python3
+"""Latency and CPU of the composite_nav nodelet stack (a benchmark, not a test).
+
+Starts its own roscore on a free port (wall time), one nodelet manager per configuration,
+publishes rendered aisle frames (640x480 bgr8, 30 Hz) + camera_info, and for the stack
+also laser_yaw (50 Hz, a localizer stand-in: the localizer nodelet is not part of this
+measurement) and odom (50 Hz). Every input is stamped with the wall clock right before
+publishing; latency = receive time in this process - stamp.
+
+Configurations (same run, same frames):
+  vision      vision nodelet alone: image -> aisle_observation           (the baseline)
+  img2cmd     vision + fusion (step_on_input), images + odom only:
+              image -> cmd_vel (each cmd_vel follows exactly one image)
+  stack       vision + fusion (step_on_input), 30 Hz camera + 50 Hz laser + odom:
+              cmd_vel latency w.r.t. the newest input published before it, and CPU
+  stack_timer vision + fusion with the default 20 Hz timer (cmd_vel at control_rate):
+              age of the newest input at each cmd_vel (bounded by the timer period)
+CPU: utime + stime of the manager process from /proc/<pid>/stat over the measured window,
+in % of one core. Usage: bench_latency.py BUILD_DIR [--duration 20] [--csv OUT]
+"""
+import argparse
+import bisect
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+
+
+def free_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    p = s.getsockname()[1]
+    s.close()
+    return p
+
+
+def cpu_seconds(pid):
+    with open("/proc/%d/stat" % pid) as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def pct(v, q):
+    if not v:
+        return float("nan")
+    v = sorted(v)
+    return v[min(len(v) - 1, int(math.ceil(q / 100.0 * len(v))) - 1)]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("build")
+    ap.add_argument("--duration", type=float, default=20.0, help="measured seconds per configuration")
+    ap.add_argument("--warmup", type=float, default=3.0)
+    ap.add_argument("--csv", default="")
+    ap.add_argument("--configs", default="vision,img2cmd,stack,stack_timer")
+    a = ap.parse_args()
+
+    port = free_port()
+    os.environ["ROS_MASTER_URI"] = "http://127.0.0.1:%d" % port
+    os.environ["ROS_IP"] = "127.0.0.1"
+    os.environ.setdefault("ROS_HOME", os.path.join(a.build, "ros_home"))
+    started = []
+
+    def spawn(args):
+        p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+        started.append(p)
+        return p
+
+    def stop(p):
+        if p.poll() is None:
+            os.killpg(p.pid, signal.SIGINT)
+            try:
+                p.wait(10)
+            except subprocess.TimeoutExpired:
+                os.killpg(p.pid, signal.SIGKILL)
+                p.wait()
+
+    core = spawn(["roscore", "-p", str(port)])
+    try:
+        return run(a, spawn, stop, started)
+    finally:
+        for p in reversed(started):
+            stop(p)
+        stop(core)
+
+
+def run(a, spawn, stop, started):
+    import numpy as np
+    import rosgraph
+    for _ in range(100):
+        try:
+            rosgraph.Master("/bench").getPid()
+            break
+        except Exception:
+            time.sleep(0.1)
+    import rospy
+    from geometry_msgs.msg import Twist
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import CameraInfo, Image
+
+    from composite_nav import _core
+    from composite_nav.msg import AisleObservation, LaserYaw
+
+    rospy.init_node("bench_latency", disable_signals=True)
+    rospy.set_param("/use_sim_time", False)
+    cam = _core.CameraModel()
+    frames = []
+    for i in range(30):
+        s = _core.SyntheticAisle()
+        s.width = 1.2
+        s.robot_y = 0.2 + 0.05 * math.sin(i / 5.0)
+        s.robot_yaw = math.radians(3.0) * math.sin(i / 3.0)
+        s.seed = i + 1
+        frames.append(np.ascontiguousarray(_core.render_synthetic_aisle(cam, s)).tobytes())
+
+    pub_img = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
+    pub_info = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
+    pub_las = rospy.Publisher("/composite_nav/laser_yaw", LaserYaw, queue_size=5)
+    pub_odom = rospy.Publisher("/odom", Odometry, queue_size=5)
+    sent = {"img": [], "las": []}
+    got = {"obs": [], "cmd": []}
+    lock = threading.Lock()
+
+    def on_obs(m):
+        t = time.time()
+        with lock:
+            got["obs"].append((t, m.header.stamp.to_sec()))
+
+    def on_cmd(m):
+        t = time.time()
+        with lock:
+            got["cmd"].append(t)
+
+    rospy.Subscriber("/composite_nav/aisle_observation", AisleObservation, on_obs, queue_size=50,
+                     tcp_nodelay=True)
+    rospy.Subscriber("/cmd_vel", Twist, on_cmd, queue_size=50, tcp_nodelay=True)
+
+    route = [{"kind": "aisle", "start": [0.0, 0.0], "end": [1000.0, 0.0], "width": 1.2, "line": "left"}]
+    results = []
+    for name in a.configs.split(","):
+        fusion = name != "vision"
+        laser = name in ("stack", "stack_timer")
+        mgr = spawn(["rosrun", "nodelet", "nodelet", "manager", "__name:=bench_mgr", "_num_worker_threads:=4"])
+        procs = [mgr]
+        procs.append(spawn(["rosrun", "nodelet", "nodelet", "load", "composite_nav/VisionNodelet", "bench_mgr",
+                            "__name:=vision", "image:=/camera/color/image_raw",
+                            "camera_info:=/camera/color/camera_info",
+                            "aisle_observation:=/composite_nav/aisle_observation"]))
+        if fusion:
+            rospy.set_param("/fusion_nav/route", route)
+            rospy.set_param("/fusion_nav/step_on_input", name != "stack_timer")
+            rospy.set_param("/fusion_nav/max_vel_x", 0.4)
+            procs.append(spawn(["rosrun", "nodelet", "nodelet", "load", "composite_nav/FusionNodelet", "bench_mgr",
+                                "__name:=fusion_nav", "aisle_observation:=/composite_nav/aisle_observation",
+                                "laser_yaw:=/composite_nav/laser_yaw", "odom:=/odom", "cmd_vel:=/cmd_vel",
+                                "fusion:=/composite_nav/fusion"]))
+        # Wait for the graph.
+        t_wait = time.time()
+        while time.time() - t_wait < 30 and (pub_img.get_num_connections() == 0 or
+                                              (fusion and pub_odom.get_num_connections() == 0)):
+            time.sleep(0.1)
+        time.sleep(1.0)
+        with lock:
+            for k in sent:
+                sent[k] = []
+            for k in got:
+                got[k] = []
+        stop_evt = threading.Event()
+        cpu = {}
+
+        def publisher():
+            t0 = time.time() + 0.1
+            k_img = k_las = k_odom = 0
+            t_meas0 = t0 + a.warmup
+            t_end = t_meas0 + a.duration
+            measuring = False
+            while not stop_evt.is_set():
+                t_img = t0 + k_img / 30.0
+                t_las = t0 + 0.005 + k_las / 50.0
+                t_odom = t0 + 0.012 + k_odom / 50.0
+                nxt = min(t_img, t_las if laser else 1e18, t_odom if fusion else 1e18)
+                dt = nxt - time.time()
+                if dt > 0:
+                    time.sleep(dt)
+                now = time.time()
+                if not measuring and now >= t_meas0:
+                    measuring = True
+                    cpu["t0"], cpu["c0"] = now, cpu_seconds(mgr.pid)
+                if now >= t_end:
+                    cpu["t1"], cpu["c1"] = now, cpu_seconds(mgr.pid)
+                    break
+                stamp = rospy.Time.from_sec(time.time())
+                if nxt == t_img:
+                    im = Image()
+                    im.header.stamp = stamp
+                    im.header.frame_id = "camera_color_optical_frame"
+                    im.height, im.width, im.encoding, im.step = cam.height, cam.width, "bgr8", cam.width * 3
+                    im.data = frames[k_img % len(frames)]
+                    ci = CameraInfo()
+                    ci.header = im.header
+                    ci.height, ci.width = cam.height, cam.width
+                    ci.distortion_model = "plumb_bob"
+                    ci.D = [0.0] * 5
+                    ci.K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1]
+                    ci.R = [1, 0, 0, 0, 1, 0, 0, 0, 1]
+                    ci.P = [cam.fx, 0, cam.cx, 0, 0, cam.fy, cam.cy, 0, 0, 0, 1, 0]
+                    pub_info.publish(ci)
+                    im.header.stamp = rospy.Time.from_sec(time.time())
+                    pub_img.publish(im)
+                    if measuring:
+                        with lock:
+                            sent["img"].append(im.header.stamp.to_sec())
+                    k_img += 1
+                elif laser and nxt == t_las:
+                    m = LaserYaw()
+                    m.header.stamp = stamp
+                    m.header.frame_id = "map"
+                    m.valid = True
+                    m.pose.x, m.pose.y, m.pose.theta = 1.0 + 0.4 * k_las / 50.0, 0.2, 0.0
+                    m.reliability = 0.9
+                    pub_las.publish(m)
+                    if measuring:
+                        with lock:
+                            sent["las"].append(stamp.to_sec())
+                    k_las += 1
+                else:
+                    o = Odometry()
+                    o.header.stamp = stamp
+                    o.twist.twist.linear.x = 0.4
+                    pub_odom.publish(o)
+                    k_odom += 1
+
+        th = threading.Thread(target=publisher)
+        th.start()
+        th.join(a.warmup + a.duration + 30)
+        stop_evt.set()
+        time.sleep(0.5)
+        with lock:
+            obs = [(r, s) for (r, s) in got["obs"] if sent["img"] and s >= sent["img"][0]]
+            t_stop = cpu.get("t1", float("inf"))  # the end of publishing: later cmd_vel are the timer's ramp-down
+            cmds = [t for t in got["cmd"] if sent["img"] and sent["img"][0] <= t <= t_stop]
+            inputs = sorted(sent["img"] + sent["las"])
+        lat_obs = [(r - s) * 1e3 for (r, s) in obs]
+        lat_cmd = []
+        if fusion:
+            for t in cmds:
+                i = bisect.bisect_right(inputs, t) - 1
+                if i >= 0:
+                    lat_cmd.append((t - inputs[i]) * 1e3)
+        cpu_pct = 100.0 * (cpu["c1"] - cpu["c0"]) / (cpu["t1"] - cpu["t0"]) if "c1" in cpu else float("nan")
+        r = {"config": name, "images": len(sent["img"]), "lasers": len(sent["las"]), "observations": len(obs),
+             "cmd_vel": len(cmds), "obs_median_ms": pct(lat_obs, 50), "obs_p99_ms": pct(lat_obs, 99),
+             "cmd_median_ms": pct(lat_cmd, 50), "cmd_p99_ms": pct(lat_cmd, 99), "cpu_pct": cpu_pct}
+        results.append(r)
+        for p in reversed(procs):
+            stop(p)
+            started.remove(p)
+        time.sleep(1.0)
+
+    base = results[0] if results and results[0]["config"] == "vision" else None
+    hdr = ("config", "images", "lasers", "observations", "cmd_vel", "obs_median_ms", "obs_p99_ms", "cmd_median_ms",
+           "cmd_p99_ms", "cpu_pct")
+    if a.csv:
+        with open(a.csv, "w") as f:
+            f.write(",".join(hdr) + "\n")
+            for r in results:
+                f.write(",".join(("%.4f" % r[k]) if isinstance(r[k], float) else str(r[k]) for k in hdr) + "\n")
+    print("%-12s %6s %6s %6s %6s | %9s %8s | %9s %8s | %6s %s" % ("config", "img", "laser", "obs", "cmd",
+          "obs med", "obs p99", "cmd med", "cmd p99", "CPU %", "(vs vision alone)"))
+    for r in results:
+        ratio = ""
+        if base and r is not base:
+            ratio = "obs med x%.2f, CPU x%.2f" % (r["obs_median_ms"] / base["obs_median_ms"],
+                                                 r["cpu_pct"] / base["cpu_pct"])
+        print("%-12s %6d %6d %6d %6d | %7.2fms %6.2fms | %7.2fms %6.2fms | %6.1f %s" % (
+            r["config"], r["images"], r["lasers"], r["observations"], r["cmd_vel"], r["obs_median_ms"],
+            r["obs_p99_ms"], r["cmd_median_ms"], r["cmd_p99_ms"], r["cpu_pct"], ratio))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
