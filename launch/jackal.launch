@@ -26,6 +26,9 @@
   <arg name="vision_params" default=""/>
   <arg name="localizer_params" default="" doc="optional YAML of localizer parameters"/>
   <arg name="fusion_params" default="$(find composite_nav)/config/fusion.yaml"/>
+  <!-- What the fusion listens to (a test may insert relays between the nodelets) -->
+  <arg name="fusion_observation" default="/composite_nav/aisle_observation"/>
+  <arg name="fusion_laser_yaw" default="/composite_nav/laser_yaw"/>
 
   <node pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen">
     <param name="num_worker_threads" value="4"/>
@@ -60,6 +63,8 @@
     <arg name="manager" value="$(arg manager)"/>
     <arg name="start_manager" value="false"/>
     <arg name="route_file" value="$(arg route_file)"/>
+    <arg name="observation" value="$(arg fusion_observation)"/>
+    <arg name="laser_yaw" value="$(arg fusion_laser_yaw)"/>
     <arg name="odom" value="$(arg odom)"/>
     <arg name="cmd_vel" value="$(arg cmd_vel)"/>
     <arg name="cmd_vel_in" value="$(arg cmd_vel_in)"/>

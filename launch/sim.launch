@@ -1,7 +1,7 @@
 <!-- Live simulator loop: launch/sim_world.launch (/clock, camera, laser, odom, ground truth;
      drives on /cmd_vel) + the same nodelet stack as jackal.launch on the simulated house.
      The map is the simulator's export of the default house (maps/default_house.yaml,
-     regenerate with scripts/make_bag.py --scenario nominal --map-out maps).
+     regenerate with scripts/make_bag.py, options scenario nominal and map-out maps).
      roslaunch composite_nav sim.launch scenario:=nominal route_file:=.../config/routes/sim_aisle1.yaml -->
 <launch>
   <arg name="scenario" default="nominal"/>
@@ -17,6 +17,8 @@
   <arg name="scan" default="/scan"/>
   <arg name="odom" default="/odom"/>
   <arg name="cmd_vel" default="/cmd_vel"/>
+  <arg name="fusion_observation" default="/composite_nav/aisle_observation"/>
+  <arg name="fusion_laser_yaw" default="/composite_nav/laser_yaw"/>
   <arg name="start_sim" default="true"/>
 
   <include if="$(arg start_sim)" file="$(find composite_nav)/launch/sim_world.launch">
@@ -36,5 +38,7 @@
     <arg name="mode" value="$(arg mode)"/>
     <arg name="reliability_model" value="$(arg reliability_model)"/>
     <arg name="cmd_vel" value="$(arg cmd_vel)"/>
+    <arg name="fusion_observation" value="$(arg fusion_observation)"/>
+    <arg name="fusion_laser_yaw" value="$(arg fusion_laser_yaw)"/>
   </include>
 </launch>
