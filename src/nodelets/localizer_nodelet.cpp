@@ -1,0 +1,700 @@
+// Localizer nodelet (issue 4): LaserScan + tf odom->base_link + a grid map in; amcl_pose,
+// map->odom, particlecloud, composite_nav/LaserYaw and diagnostics out. All estimation is in
+// composite_nav::Localizer (MRPT core, doc/LOCALIZER.md); this file maps the config, checks and
+// converts messages, looks up tf, serialises every core call under one mutex, and publishes.
+//
+// Bad input (malformed scans, scans older than the last, missing/late tf, bad maps, bad
+// initial poses) is dropped with an error throttled per cause that names the problem, counted
+// by cause in diagnostics, and never reaches the filter.
+#include <composite_nav/LaserYaw.h>
+#include <composite_nav/LocalizerConfig.h>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <dynamic_reconfigure/server.h>
+#include <geometry_msgs/PoseArray.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nodelet/nodelet.h>
+#include <pluginlib/class_list_macros.hpp>
+#include <ros/ros.h>
+#include <sensor_msgs/LaserScan.h>
+#include <std_srvs/Empty.h>
+#include <tf2/LinearMath/Matrix3x3.h>
+#include <tf2/LinearMath/Quaternion.h>
+#include <tf2/exceptions.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <boost/make_shared.hpp>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "composite_nav/grid_map.h"
+#include "composite_nav/laser_yaw.h"
+#include "composite_nav/localizer.h"
+
+namespace composite_nav {
+
+namespace {
+// The one mapping from the reconfigure config (cfg/Localizer.cfg, the source of truth) to
+// the core struct.
+LocalizerParams paramsFromConfig(const LocalizerConfig& c) {
+  LocalizerParams p;
+  p.min_particles = c.min_particles;
+  p.max_particles = c.max_particles;
+  p.kld_adaptive = c.kld_adaptive;
+  p.kld_err = c.kld_err;
+  p.kld_z = c.kld_z;
+  p.kld_bin_xy = c.kld_bin_xy;
+  p.kld_bin_yaw = c.kld_bin_yaw;
+  p.update_min_d = c.update_min_d;
+  p.update_min_a = c.update_min_a;
+  p.resample_interval = c.resample_interval;
+  p.resample_ess = c.resample_ess;
+  p.recovery_alpha_slow = c.recovery_alpha_slow;
+  p.recovery_alpha_fast = c.recovery_alpha_fast;
+  p.recovery_threshold = c.recovery_threshold;
+  p.laser_max_beams = c.laser_max_beams;
+  p.laser_z_hit = c.laser_z_hit;
+  p.laser_z_rand = c.laser_z_rand;
+  p.laser_sigma_hit = c.laser_sigma_hit;
+  p.laser_likelihood_max_dist = c.laser_likelihood_max_dist;
+  p.likelihood_power = c.likelihood_power;
+  p.init_likelihood_power = c.init_likelihood_power;
+  p.odom_alpha1 = c.odom_alpha1;
+  p.odom_alpha2 = c.odom_alpha2;
+  p.odom_alpha3 = c.odom_alpha3;
+  p.odom_alpha4 = c.odom_alpha4;
+  p.match_dist = c.match_dist;
+  p.converged_xy_std = c.converged_xy_std;
+  p.converged_yaw_std = c.converged_yaw_std;
+  p.converged_match = c.converged_match;
+  p.converged_updates = c.converged_updates;
+  p.lost_match = c.lost_match;
+  p.lost_updates = c.lost_updates;
+  p.lost_xy_std = c.lost_xy_std;
+  p.lost_likelihood_ratio = c.lost_likelihood_ratio;
+  p.r_min = c.r_min;
+  p.r_max = c.r_max;
+  p.match_min = c.match_min;
+  p.match_good = c.match_good;
+  p.seed = static_cast<unsigned>(c.seed);
+  return p;
+}
+
+bool fin(double x) { return std::isfinite(x); }
+
+std::string stripSlash(const std::string& f) { return (!f.empty() && f[0] == '/') ? f.substr(1) : f; }
+
+// Yaw of a quaternion; roll/pitch returned for the level check. False if not finite or ~zero norm.
+bool quatToRpy(const geometry_msgs::Quaternion& q, double* roll, double* pitch, double* yaw) {
+  if (!fin(q.x) || !fin(q.y) || !fin(q.z) || !fin(q.w)) return false;
+  const double n = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  if (n < 1e-6) return false;
+  tf2::Quaternion tq(q.x / n, q.y / n, q.z / n, q.w / n);
+  tf2::Matrix3x3(tq).getRPY(*roll, *pitch, *yaw);
+  return fin(*roll) && fin(*pitch) && fin(*yaw);
+}
+
+geometry_msgs::Quaternion yawToQuat(double yaw) {
+  geometry_msgs::Quaternion q;
+  q.z = std::sin(0.5 * yaw);
+  q.w = std::cos(0.5 * yaw);
+  return q;
+}
+
+Pose2 pose2FromTransform(const geometry_msgs::TransformStamped& t, double* roll, double* pitch, bool* ok) {
+  Pose2 p;
+  double y = 0.0;
+  *ok = fin(t.transform.translation.x) && fin(t.transform.translation.y) &&
+        quatToRpy(t.transform.rotation, roll, pitch, &y);
+  p.x = t.transform.translation.x;
+  p.y = t.transform.translation.y;
+  p.yaw = y;
+  return p;
+}
+
+// Counters of dropped messages, by cause (the diagnostics list every key, zeros included).
+const char* const kCauses[] = {"scan_invalid",       "scan_out_of_order", "tf_odom",  "tf_laser",
+                               "scan_rejected_core", "map_invalid",       "initialpose_invalid"};
+}  // namespace
+
+class LocalizerNodelet : public nodelet::Nodelet {
+ private:
+  void onInit() override {
+    ros::NodeHandle& nh = getNodeHandle();
+    ros::NodeHandle& pnh = getPrivateNodeHandle();
+    for (const char* c : kCauses) dropped_[c] = 0;
+
+    pnh.param<std::string>("odom_frame_id", odom_frame_, "odom");
+    pnh.param<std::string>("base_frame_id", base_frame_, "base_link");
+    pnh.param<std::string>("global_frame_id", global_frame_, "map");
+    odom_frame_ = stripSlash(odom_frame_);
+    base_frame_ = stripSlash(base_frame_);
+    global_frame_ = stripSlash(global_frame_);
+    pnh.param("transform_tolerance", transform_tolerance_, 0.1);
+    if (!fin(transform_tolerance_) || transform_tolerance_ < 0.0) {
+      NODELET_ERROR("~transform_tolerance must be finite and >= 0 (got %g): using 0.1", transform_tolerance_);
+      transform_tolerance_ = 0.1;
+    }
+    pnh.param("tf_broadcast", tf_broadcast_, true);
+    pnh.param("first_map_only", first_map_only_, false);
+    pnh.param("publish_map", publish_map_, true);
+
+    // Inspection path for the eq. 5 yaw and the cross-track distance of laser_yaw.
+    have_path_ = pnh.hasParam("path_start_x") || pnh.hasParam("path_start_y") || pnh.hasParam("path_end_x") ||
+                 pnh.hasParam("path_end_y");
+    pnh.param("path_start_x", path_.x0, 0.0);
+    pnh.param("path_start_y", path_.y0, 0.0);
+    pnh.param("path_end_x", path_.x1, 1.0);
+    pnh.param("path_end_y", path_.y1, 0.0);
+    pnh.param("lookahead", lookahead_, 1.5);
+    if (have_path_) {
+      try {
+        laserYaw(path_.x0, path_.y0, 0.0, path_, lookahead_);
+      } catch (const std::exception& e) {
+        NODELET_ERROR("~path_start/_end or ~lookahead unusable (%s): laser_yaw yaw and cross_track will be NaN",
+                      e.what());
+        have_path_ = false;
+      }
+    } else {
+      NODELET_WARN("no ~path_start_x/_y, ~path_end_x/_y: laser_yaw yaw and cross_track will be NaN");
+    }
+
+    // Initial pose (amcl names); the covariance defaults are amcl's.
+    have_initial_ = pnh.hasParam("initial_pose_x") || pnh.hasParam("initial_pose_y") || pnh.hasParam("initial_pose_a");
+    pnh.param("initial_pose_x", init_.x, 0.0);
+    pnh.param("initial_pose_y", init_.y, 0.0);
+    pnh.param("initial_pose_a", init_.yaw, 0.0);
+    pnh.param("initial_cov_xx", init_cov_[0], 0.5 * 0.5);
+    pnh.param("initial_cov_yy", init_cov_[1], 0.5 * 0.5);
+    pnh.param("initial_cov_aa", init_cov_[2], (M_PI / 12.0) * (M_PI / 12.0));
+    if (have_initial_ && !(fin(init_.x) && fin(init_.y) && fin(init_.yaw) && fin(init_cov_[0]) && init_cov_[0] >= 0 &&
+                           fin(init_cov_[1]) && init_cov_[1] >= 0 && fin(init_cov_[2]) && init_cov_[2] >= 0)) {
+      NODELET_ERROR("~initial_pose_* / ~initial_cov_* not finite or negative covariance: waiting for initialpose");
+      have_initial_ = false;
+    }
+    pending_init_ = have_initial_;
+
+    localizer_ = std::make_unique<Localizer>();
+
+    tf_buffer_ = std::make_unique<tf2_ros::Buffer>(ros::Duration(30.0));
+    tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_, nh, true);
+    tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
+
+    pose_pub_ = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>("amcl_pose", 5, true);
+    cloud_pub_ = nh.advertise<geometry_msgs::PoseArray>("particlecloud", 2, true);
+    yaw_pub_ = nh.advertise<LaserYaw>("laser_yaw", 10);
+
+    diag_.setHardwareID("composite_nav_localizer");
+    diag_.add("localizer", this, &LocalizerNodelet::diagnose);
+    diag_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { diag_.update(); });
+
+    config_ = LocalizerConfig::__getDefault__();
+    reconfigure_ = std::make_unique<dynamic_reconfigure::Server<LocalizerConfig>>(reconfigure_mutex_, pnh);
+    reconfigure_->setCallback([this](LocalizerConfig& c, uint32_t level) { onReconfigure(c, level); });
+
+    std::string map_file;
+    pnh.param<std::string>("map_file", map_file, "");
+    if (!map_file.empty()) {
+      try {
+        const OccupancyGridData g = loadMapYaml(map_file);
+        std::lock_guard<std::mutex> lock(mutex_);
+        applyMap(g, "~map_file " + map_file);
+        if (publish_map_) {
+          map_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
+          map_pub_.publish(toMsg(g));
+        }
+      } catch (const std::exception& e) {
+        NODELET_ERROR("cannot load ~map_file %s (%s): waiting for a map on %s", map_file.c_str(), e.what(),
+                      nh.resolveName("map").c_str());
+      }
+    }
+    if (!localizer_->hasMap()) map_sub_ = nh.subscribe("map", 1, &LocalizerNodelet::onMap, this);
+
+    initialpose_sub_ = nh.subscribe("initialpose", 2, &LocalizerNodelet::onInitialPose, this);
+    global_srv_ = nh.advertiseService("global_localization", &LocalizerNodelet::onGlobalLocalization, this);
+    scan_sub_ = nh.subscribe("scan", 10, &LocalizerNodelet::onScan, this);
+    NODELET_INFO("localizer: frames %s -> %s -> %s, transform_tolerance %.3f s, %s", global_frame_.c_str(),
+                 odom_frame_.c_str(), base_frame_.c_str(), transform_tolerance_,
+                 have_initial_ ? "initial pose from ~initial_pose_*" : "waiting for initialpose / global_localization");
+  }
+
+  // ------------------------------------------------------------------ reconfigure
+  void onReconfigure(LocalizerConfig& config, uint32_t /*level*/) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    try {
+      const LocalizerParams p = paramsFromConfig(config);
+      const bool reinit = localizer_->setParams(p);  // validates; throws leaving the old params
+      config_ = config;
+      ++reconfigure_count_;
+      if (reinit) NODELET_INFO("localizer reconfigure: particle set re-initialised at the current estimate");
+    } catch (const std::exception& e) {
+      // Rejected, not clamped: the previous parameters stay in force and are what the server reports.
+      NODELET_ERROR("localizer reconfigure rejected, keeping previous parameters: %s", e.what());
+      ++reconfigure_rejected_;
+      config = config_;
+    }
+  }
+
+  // ------------------------------------------------------------------ helpers
+  // Error throttled per cause (5 s), message dropped and counted. Caller may hold mutex_ or not:
+  // the counters have their own lock.
+  void drop(const std::string& cause, const std::string& what) {
+    std::lock_guard<std::mutex> lock(count_mutex_);
+    ++dropped_[cause];
+    const ros::WallTime now = ros::WallTime::now();
+    auto it = last_log_.find(cause);
+    if (it == last_log_.end() || (now - it->second).toSec() >= 5.0) {
+      last_log_[cause] = now;
+      NODELET_ERROR("%s (%s, %lu so far)", what.c_str(), cause.c_str(), static_cast<unsigned long>(dropped_[cause]));
+    }
+  }
+
+  static nav_msgs::OccupancyGrid toMsg(const OccupancyGridData& g) {
+    nav_msgs::OccupancyGrid m;
+    m.header.stamp = ros::Time::now();
+    m.info.map_load_time = m.header.stamp;
+    m.info.resolution = static_cast<float>(g.resolution);
+    m.info.width = static_cast<uint32_t>(g.width);
+    m.info.height = static_cast<uint32_t>(g.height);
+    m.info.origin.position.x = g.origin_x;
+    m.info.origin.position.y = g.origin_y;
+    m.info.origin.orientation = yawToQuat(g.origin_yaw);
+    m.data = g.data;
+    return m;
+  }
+
+  // Called with mutex_ held. Throws std::invalid_argument for a bad grid (filter untouched).
+  void applyMap(const OccupancyGridData& g, const std::string& source) {
+    const LocalizerEstimate before = localizer_->last();
+    const bool was_init = localizer_->state() != LocalizerState::Uninitialized;
+    localizer_->setMap(g);
+    ++maps_applied_;
+    laser_cache_.clear();
+    NODELET_INFO("localizer: map from %s, %d x %d cells at %.3f m, origin (%.2f, %.2f, %.3f)", source.c_str(), g.width,
+                 g.height, g.resolution, g.origin_x, g.origin_y, g.origin_yaw);
+    // A new map leaves the filter Uninitialized: restart at the last estimate (like amcl keeps its
+    // pose), else at a pending initial pose, else wait.
+    if (was_init && before.valid) {
+      pending_init_ = true;
+      pending_ = before.pose;
+      pending_cov_[0] = std::max(1e-4, before.covariance(0, 0));
+      pending_cov_[1] = std::max(1e-4, before.covariance(1, 1));
+      pending_cov_[2] = std::max(1e-4, before.covariance(2, 2));
+    } else if (pending_init_ && !have_pending_msg_) {
+      pending_ = init_;
+      pending_cov_[0] = init_cov_[0];
+      pending_cov_[1] = init_cov_[1];
+      pending_cov_[2] = init_cov_[2];
+    }
+    if (pending_init_) initGaussianLocked(pending_, pending_cov_, "pending initial pose");
+  }
+
+  // Called with mutex_ held.
+  bool initGaussianLocked(const Pose2& p, const double cov[3], const char* what) {
+    try {
+      localizer_->initGaussian(p.x, p.y, p.yaw, cov[0], cov[1], cov[2]);
+    } catch (const std::exception& e) {
+      drop("initialpose_invalid", std::string("initial pose rejected by the filter: ") + e.what());
+      return false;
+    }
+    pending_init_ = have_pending_msg_ = false;
+    ++inits_;
+    NODELET_INFO("localizer: initialised from %s at (%.3f, %.3f, %.3f) std (%.3f m, %.3f m, %.3f rad)", what, p.x,
+                 p.y, p.yaw, std::sqrt(cov[0]), std::sqrt(cov[1]), std::sqrt(cov[2]));
+    publishCloud(ros::Time::now());
+    return true;
+  }
+
+  // ------------------------------------------------------------------ map
+  void onMap(const nav_msgs::OccupancyGridConstPtr& msg) {
+    if (first_map_only_ && maps_applied_ > 0) return;
+    OccupancyGridData g;
+    std::string problem;
+    double r = 0, p = 0, yaw = 0;
+    if (msg->info.width == 0 || msg->info.height == 0)
+      problem = "zero size (" + std::to_string(msg->info.width) + " x " + std::to_string(msg->info.height) + ")";
+    else if (msg->info.width > 200000 || msg->info.height > 200000 ||
+             static_cast<uint64_t>(msg->info.width) * msg->info.height > 400000000ull)
+      problem = "too large (" + std::to_string(msg->info.width) + " x " + std::to_string(msg->info.height) + ")";
+    else if (!fin(msg->info.resolution) || msg->info.resolution <= 0.0f)
+      problem = "resolution must be finite and > 0 (got " + std::to_string(msg->info.resolution) + ")";
+    else if (msg->data.size() != static_cast<size_t>(msg->info.width) * msg->info.height)
+      problem = "data has " + std::to_string(msg->data.size()) + " cells, width x height = " +
+                std::to_string(static_cast<uint64_t>(msg->info.width) * msg->info.height);
+    else if (!fin(msg->info.origin.position.x) || !fin(msg->info.origin.position.y) ||
+             !quatToRpy(msg->info.origin.orientation, &r, &p, &yaw))
+      problem = "origin not finite";
+    else if (std::abs(r) > 1e-3 || std::abs(p) > 1e-3)
+      problem = "origin is not planar (roll/pitch non-zero)";
+    else if (!msg->header.frame_id.empty() && stripSlash(msg->header.frame_id) != global_frame_)
+      problem = "frame_id " + msg->header.frame_id + " is not ~global_frame_id " + global_frame_;
+    if (problem.empty()) {
+      g.width = static_cast<int>(msg->info.width);
+      g.height = static_cast<int>(msg->info.height);
+      g.resolution = msg->info.resolution;
+      g.origin_x = msg->info.origin.position.x;
+      g.origin_y = msg->info.origin.position.y;
+      g.origin_yaw = yaw;
+      g.data = msg->data;
+      std::lock_guard<std::mutex> lock(mutex_);
+      try {
+        applyMap(g, "topic " + map_sub_.getTopic());
+        return;
+      } catch (const std::exception& e) {
+        problem = e.what();
+      }
+    }
+    drop("map_invalid", "dropping map: " + problem + " (filter keeps its current map)");
+  }
+
+  // ------------------------------------------------------------------ initial pose / service
+  void onInitialPose(const geometry_msgs::PoseWithCovarianceStampedConstPtr& msg) {
+    const auto& pp = msg->pose.pose;
+    const auto& c = msg->pose.covariance;
+    double r = 0, p = 0, yaw = 0;
+    std::string problem;
+    const std::string frame = stripSlash(msg->header.frame_id);
+    if (!frame.empty() && frame != global_frame_)
+      problem = "frame_id " + msg->header.frame_id + " is not ~global_frame_id " + global_frame_;
+    else if (!fin(pp.position.x) || !fin(pp.position.y))
+      problem = "position not finite";
+    else if (!quatToRpy(pp.orientation, &r, &p, &yaw))
+      problem = "orientation not finite or zero quaternion";
+    else if (!fin(c[0]) || !fin(c[7]) || !fin(c[35]) || c[0] < 0 || c[7] < 0 || c[35] < 0)
+      problem = "covariance x/y/yaw diagonal not finite or negative";
+    if (!problem.empty()) {
+      drop("initialpose_invalid", "dropping initialpose: " + problem + " (filter untouched)");
+      return;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    pending_ = Pose2{pp.position.x, pp.position.y, yaw};
+    pending_cov_[0] = c[0];
+    pending_cov_[1] = c[7];
+    pending_cov_[2] = c[35];
+    if (!localizer_->hasMap()) {
+      pending_init_ = have_pending_msg_ = true;
+      NODELET_WARN("initialpose received before a map: applied when the map arrives");
+      return;
+    }
+    initGaussianLocked(pending_, pending_cov_, "initialpose");
+  }
+
+  bool onGlobalLocalization(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!localizer_->hasMap()) {
+      NODELET_ERROR("global_localization: no map yet");
+      return false;
+    }
+    try {
+      localizer_->initGlobal();
+    } catch (const std::exception& e) {
+      NODELET_ERROR("global_localization failed: %s", e.what());
+      return false;
+    }
+    pending_init_ = have_pending_msg_ = false;
+    ++inits_;
+    NODELET_INFO("localizer: global localization, %d particles over the free space",
+                 static_cast<int>(localizer_->particles().size()));
+    publishCloud(ros::Time::now());
+    return true;
+  }
+
+  // ------------------------------------------------------------------ scans
+  // Laser pose in base_link, cached per frame (the mounting is static). Outside mutex_.
+  bool laserPose(const std::string& frame, Pose2* out, std::string* err) {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = laser_cache_.find(frame);
+      if (it != laser_cache_.end()) {
+        *out = it->second;
+        return true;
+      }
+    }
+    geometry_msgs::TransformStamped t;
+    try {
+      t = tf_buffer_->lookupTransform(base_frame_, frame, ros::Time(0), ros::Duration(transform_tolerance_));
+    } catch (const tf2::TransformException& e) {
+      *err = "no tf " + base_frame_ + " -> " + frame + ": " + e.what();
+      return false;
+    }
+    double roll = 0, pitch = 0;
+    bool ok = false;
+    const Pose2 p = pose2FromTransform(t, &roll, &pitch, &ok);
+    if (!ok) {
+      *err = "tf " + base_frame_ + " -> " + frame + " is not finite";
+      return false;
+    }
+    if (std::abs(roll) > 0.1 || std::abs(pitch) > 0.1) {
+      // An upside-down or tilted scanner would need the beams mirrored / projected: not supported.
+      char b[200];
+      std::snprintf(b, sizeof b, "laser frame %s is not level in %s (roll %.3f, pitch %.3f rad): not supported",
+                    frame.c_str(), base_frame_.c_str(), roll, pitch);
+      *err = b;
+      return false;
+    }
+    std::lock_guard<std::mutex> lock(mutex_);
+    laser_cache_[frame] = p;
+    *out = p;
+    return true;
+  }
+
+  void onScan(const sensor_msgs::LaserScanConstPtr& msg) {
+    {
+      std::lock_guard<std::mutex> lock(count_mutex_);
+      ++scans_received_;
+    }
+    ScanInput in;
+    in.ranges = msg->ranges.empty() ? nullptr : msg->ranges.data();
+    in.n = msg->ranges.size();
+    in.angle_min = msg->angle_min;
+    in.angle_max = msg->angle_max;
+    in.angle_increment = msg->angle_increment;
+    in.range_min = msg->range_min;
+    in.range_max = msg->range_max;
+    in.stamp = msg->header.stamp.toSec();
+    std::string bad = Localizer::checkScan(in);
+    if (bad.empty() && msg->header.frame_id.empty()) bad = "empty frame_id";
+    if (bad.empty() && msg->header.stamp.isZero()) bad = "zero stamp";
+    if (!bad.empty()) {
+      drop("scan_invalid", "dropping scan: " + bad);
+      return;
+    }
+    const ros::Time stamp = msg->header.stamp;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!last_scan_stamp_.isZero() && stamp <= last_scan_stamp_) {
+        char b[160];
+        std::snprintf(b, sizeof b, "dropping scan: stamp %.3f is not newer than the last one %.3f", stamp.toSec(),
+                      last_scan_stamp_.toSec());
+        drop("scan_out_of_order", b);
+        return;
+      }
+      // Not ready: the scan is fine but there is nothing to estimate yet; laser_yaw says so
+      // (valid = false, reliability 0) so the fusion sees the laser as unusable at scan rate.
+      std::string not_ready;
+      if (!localizer_->hasMap())
+        not_ready = "no map";
+      else if (localizer_->state() == LocalizerState::Uninitialized)
+        not_ready = "not initialised: waiting for initialpose or global_localization";
+      if (!not_ready.empty()) {
+        last_scan_stamp_ = stamp;
+        ++not_ready_;
+        NODELET_WARN_THROTTLE(10, "localizer: %s", not_ready.c_str());
+        LaserYaw y;
+        y.header.stamp = stamp;
+        y.header.frame_id = global_frame_;
+        y.valid = false;
+        y.reason = not_ready;
+        y.state = LaserYaw::STATE_UNINITIALIZED;
+        y.yaw = y.cross_track = y.ellipse_major = y.ellipse_minor = y.ellipse_angle = NAN;
+        yaw_pub_.publish(y);
+        return;
+      }
+    }
+
+    Pose2 laser;
+    std::string err;
+    if (!laserPose(msg->header.frame_id, &laser, &err)) {
+      drop("tf_laser", "dropping scan: " + err);
+      return;
+    }
+    geometry_msgs::TransformStamped t;
+    try {
+      // amcl-style: wait up to transform_tolerance for odometry at the scan stamp.
+      t = tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp, ros::Duration(transform_tolerance_));
+    } catch (const tf2::TransformException& e) {
+      drop("tf_odom", "dropping scan: no tf " + odom_frame_ + " -> " + base_frame_ + " at the scan stamp within " +
+                          std::to_string(transform_tolerance_) + " s: " + e.what());
+      return;
+    }
+    double roll = 0, pitch = 0;
+    bool ok = false;
+    const Pose2 odom = pose2FromTransform(t, &roll, &pitch, &ok);
+    if (!ok) {
+      drop("tf_odom", "dropping scan: tf " + odom_frame_ + " -> " + base_frame_ + " is not finite");
+      return;
+    }
+
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!last_scan_stamp_.isZero() && stamp <= last_scan_stamp_) {
+      drop("scan_out_of_order", "dropping scan: not newer than the last one");
+      return;
+    }
+    const ros::WallTime w0 = ros::WallTime::now();
+    const LocalizerEstimate e = localizer_->update(odom, in, laser);
+    const double ms = (ros::WallTime::now() - w0).toSec() * 1e3;
+    if (!e.valid) {
+      // The core rejected it (e.g. no valid return among the selected beams); filter untouched.
+      drop("scan_rejected_core", "dropping scan: " + e.reason);
+      return;
+    }
+    last_scan_stamp_ = stamp;
+    ++accepted_;
+    if (e.filter_updated) {
+      ++filter_updates_;
+      last_update_ms_ = ms;
+      max_update_ms_ = std::max(max_update_ms_, ms);
+    }
+    last_ = e;
+    publish(e, stamp);
+  }
+
+  // Called with mutex_ held.
+  void publish(const LocalizerEstimate& e, const ros::Time& stamp) {
+    // map -> odom, future-dated by transform_tolerance like amcl; republished on every accepted scan.
+    if (tf_broadcast_) {
+      geometry_msgs::TransformStamped tr;
+      tr.header.stamp = stamp + ros::Duration(transform_tolerance_);
+      tr.header.frame_id = global_frame_;
+      tr.child_frame_id = odom_frame_;
+      tr.transform.translation.x = e.map_to_odom.x;
+      tr.transform.translation.y = e.map_to_odom.y;
+      tr.transform.rotation = yawToQuat(e.map_to_odom.yaw);
+      tf_broadcaster_->sendTransform(tr);
+    }
+
+    auto pose = boost::make_shared<geometry_msgs::PoseWithCovarianceStamped>();
+    pose->header.stamp = stamp;
+    pose->header.frame_id = global_frame_;
+    pose->pose.pose.position.x = e.pose.x;
+    pose->pose.pose.position.y = e.pose.y;
+    pose->pose.pose.orientation = yawToQuat(e.pose.yaw);
+    const int idx[3] = {0, 1, 5};  // x, y, yaw in the 6x6 (x y z roll pitch yaw)
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) pose->pose.covariance[idx[i] * 6 + idx[j]] = e.covariance(i, j);
+    pose_pub_.publish(pose);
+
+    auto y = boost::make_shared<LaserYaw>();
+    y->header.stamp = stamp;
+    y->header.frame_id = global_frame_;
+    y->valid = true;
+    y->reason = e.reason;
+    y->state = static_cast<uint8_t>(e.state);
+    y->pose.x = e.pose.x;
+    y->pose.y = e.pose.y;
+    y->pose.theta = e.pose.yaw;
+    for (int i = 0; i < 9; ++i) y->covariance[i] = e.covariance(i / 3, i % 3);
+    y->ellipse_major = e.ellipse_major;
+    y->ellipse_minor = e.ellipse_minor;
+    y->ellipse_angle = e.ellipse_angle;
+    y->particles = static_cast<uint32_t>(std::max(0, e.particles));
+    y->match_score = e.match_score;
+    y->reliability = fin(e.reliability) ? std::min(1.0, std::max(0.0, e.reliability)) : 0.0;
+    y->yaw = y->cross_track = NAN;
+    if (have_path_) {
+      try {
+        const LaserYawResult r = laserYaw(e.pose.x, e.pose.y, e.pose.yaw, path_, lookahead_);
+        y->yaw = r.yaw;
+        y->cross_track = r.cross_track;
+      } catch (const std::exception& ex) {
+        NODELET_ERROR_THROTTLE(5, "laser yaw not computed: %s", ex.what());
+      }
+    }
+    yaw_pub_.publish(y);
+
+    if (e.filter_updated) publishCloud(stamp);
+  }
+
+  // Called with mutex_ held.
+  void publishCloud(const ros::Time& stamp) {
+    if (cloud_pub_.getNumSubscribers() == 0) return;
+    auto a = boost::make_shared<geometry_msgs::PoseArray>();
+    a->header.stamp = stamp;
+    a->header.frame_id = global_frame_;
+    for (const Pose2& p : localizer_->particles()) {
+      geometry_msgs::Pose q;
+      q.position.x = p.x;
+      q.position.y = p.y;
+      q.orientation = yawToQuat(p.yaw);
+      a->poses.push_back(q);
+    }
+    cloud_pub_.publish(a);
+  }
+
+  // ------------------------------------------------------------------ diagnostics
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    const LocalizerState s = localizer_->state();
+    using DS = diagnostic_msgs::DiagnosticStatus;
+    if (!localizer_->hasMap())
+      stat.summary(DS::ERROR, "no map");
+    else if (s == LocalizerState::Uninitialized)
+      stat.summary(DS::WARN, "waiting for initialpose or global_localization");
+    else if (accepted_ == 0)
+      stat.summary(DS::WARN, std::string(toString(s)) + ", no scan accepted yet");
+    else if (s == LocalizerState::Tracking)
+      stat.summary(DS::OK, "tracking");
+    else
+      stat.summary(DS::WARN, toString(s));
+    stat.add("state", toString(s));
+    stat.add("particles", static_cast<int>(last_.valid ? last_.particles : 0));
+    stat.add("match score", last_.valid ? last_.match_score : 0.0);
+    stat.add("reliability", last_.valid ? last_.reliability : 0.0);
+    stat.add("ellipse major (m)", last_.valid ? last_.ellipse_major : 0.0);
+    stat.add("last update reason", last_.reason);
+    stat.add("filter update ms (last)", last_update_ms_);
+    stat.add("filter update ms (max)", max_update_ms_);
+    stat.add("filter updates", filter_updates_);
+    stat.add("scans accepted", accepted_);
+    stat.add("scans while not ready", not_ready_);
+    stat.add("initialisations", inits_);
+    stat.add("maps applied", maps_applied_);
+    stat.add("reconfigures applied", reconfigure_count_);
+    stat.add("reconfigures rejected", reconfigure_rejected_);
+    std::lock_guard<std::mutex> lock2(count_mutex_);
+    stat.add("scans received", scans_received_);
+    uint64_t total = 0;
+    for (const auto& kv : dropped_) {
+      stat.add("dropped " + kv.first, kv.second);
+      total += kv.second;
+    }
+    stat.add("dropped total", total);
+  }
+
+  // State (mutex_ guards the localizer and everything below except the counters of count_mutex_).
+  std::mutex mutex_;
+  std::mutex count_mutex_;
+  boost::recursive_mutex reconfigure_mutex_;
+  std::unique_ptr<Localizer> localizer_;
+  LocalizerConfig config_;  // last accepted
+  LocalizerEstimate last_;
+  std::map<std::string, Pose2> laser_cache_;
+  ros::Time last_scan_stamp_;
+  std::string odom_frame_, base_frame_, global_frame_;
+  double transform_tolerance_ = 0.1;
+  bool tf_broadcast_ = true, first_map_only_ = false, publish_map_ = true;
+  PathSegment path_;
+  double lookahead_ = 1.5;
+  bool have_path_ = false;
+  bool have_initial_ = false, pending_init_ = false, have_pending_msg_ = false;
+  Pose2 init_, pending_;
+  double init_cov_[3] = {0.25, 0.25, 0.0685}, pending_cov_[3] = {0.25, 0.25, 0.0685};
+  uint64_t accepted_ = 0, filter_updates_ = 0, not_ready_ = 0, inits_ = 0, maps_applied_ = 0;
+  uint64_t reconfigure_count_ = 0, reconfigure_rejected_ = 0, scans_received_ = 0;
+  double last_update_ms_ = 0.0, max_update_ms_ = 0.0;
+  std::map<std::string, uint64_t> dropped_;
+  std::map<std::string, ros::WallTime> last_log_;
+
+  // ROS (the listener is destroyed before the buffer: declared after it).
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
+  std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  ros::Publisher pose_pub_, cloud_pub_, yaw_pub_, map_pub_;
+  ros::Subscriber scan_sub_, map_sub_, initialpose_sub_;
+  ros::ServiceServer global_srv_;
+  diagnostic_updater::Updater diag_;
+  ros::Timer diag_timer_;
+  std::unique_ptr<dynamic_reconfigure::Server<LocalizerConfig>> reconfigure_;
+};
+
+}  // namespace composite_nav
+
+PLUGINLIB_EXPORT_CLASS(composite_nav::LocalizerNodelet, nodelet::Nodelet)
