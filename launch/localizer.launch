@@ -44,20 +44,16 @@
     <param name="odom_frame_id" value="$(arg odom_frame_id)"/>
     <param name="base_frame_id" value="$(arg base_frame_id)"/>
     <param name="transform_tolerance" value="$(arg transform_tolerance)"/>
-    <group if="$(eval initial_pose_x != '')">
-      <param name="initial_pose_x" value="$(arg initial_pose_x)"/>
-      <param name="initial_pose_y" value="$(arg initial_pose_y)"/>
-      <param name="initial_pose_a" value="$(arg initial_pose_a)"/>
-      <param name="initial_cov_xx" value="$(arg initial_cov_xx)"/>
-      <param name="initial_cov_yy" value="$(arg initial_cov_yy)"/>
-      <param name="initial_cov_aa" value="$(arg initial_cov_aa)"/>
-    </group>
-    <group if="$(eval path_start_x != '')">
-      <param name="path_start_x" value="$(arg path_start_x)"/>
-      <param name="path_start_y" value="$(arg path_start_y)"/>
-      <param name="path_end_x" value="$(arg path_end_x)"/>
-      <param name="path_end_y" value="$(arg path_end_y)"/>
-    </group>
+    <param if="$(eval initial_pose_x != '')" name="initial_pose_x" value="$(arg initial_pose_x)"/>
+    <param if="$(eval initial_pose_x != '')" name="initial_pose_y" value="$(arg initial_pose_y)"/>
+    <param if="$(eval initial_pose_x != '')" name="initial_pose_a" value="$(arg initial_pose_a)"/>
+    <param if="$(eval initial_pose_x != '')" name="initial_cov_xx" value="$(arg initial_cov_xx)"/>
+    <param if="$(eval initial_pose_x != '')" name="initial_cov_yy" value="$(arg initial_cov_yy)"/>
+    <param if="$(eval initial_pose_x != '')" name="initial_cov_aa" value="$(arg initial_cov_aa)"/>
+    <param if="$(eval path_start_x != '')" name="path_start_x" value="$(arg path_start_x)"/>
+    <param if="$(eval path_start_x != '')" name="path_start_y" value="$(arg path_start_y)"/>
+    <param if="$(eval path_start_x != '')" name="path_end_x" value="$(arg path_end_x)"/>
+    <param if="$(eval path_start_x != '')" name="path_end_y" value="$(arg path_end_y)"/>
     <param name="lookahead" value="$(arg lookahead)"/>
   </node>
 </launch>
