@@ -9,6 +9,7 @@ on a schedule (sim seconds from start):
   ~bad_at     t          a burst of malformed inputs (NaN yaw, NaN pose, future stamp,
                          out-of-order stamp, out-of-range reliability, invalid observation)
   ~duration   s          then exit
+  ~cmd_in     [v, w, t_stop]  also publish cmd_vel_in (v, w) at 20 Hz until t_stop (wrapper mode)
 
 The aisle: centre line y = 0 along +x, width ~aisle_width, left navigation line at
 y = w/2 - w/3; the robot starts at (~x0, ~y0, ~yaw0). Python 3.8-compatible.
@@ -52,6 +53,8 @@ def main():
     pub_obs = rospy.Publisher("aisle_observation", AisleObservation, queue_size=10)
     pub_las = rospy.Publisher("laser_yaw", LaserYaw, queue_size=10)
     rospy.Subscriber("cmd_vel", Twist, on_cmd, queue_size=5)
+    cmd_in = rospy.get_param("~cmd_in", None)
+    pub_cmd_in = rospy.Publisher("cmd_vel_in", Twist, queue_size=5)
 
     import time
     wall_start = time.time()
@@ -123,6 +126,10 @@ def main():
             pub_obs.publish(observation(t, x, y, yaw))
         if n % 4 == 0 and not (lcut[0] <= s < lcut[1]):
             pub_las.publish(laser(t, x, y, yaw))
+        if cmd_in and n % 5 == 0 and s < cmd_in[2]:
+            ci = Twist()
+            ci.linear.x, ci.angular.z = cmd_in[0], cmd_in[1]
+            pub_cmd_in.publish(ci)
         if not bad_done and s >= bad_at:
             bad_done = True
             o = observation(t, x, y, yaw)
@@ -146,7 +153,7 @@ def main():
             pub_las.publish(m)
             bad = Twist()
             bad.linear.x = float("nan")
-            rospy.Publisher("cmd_vel_in", Twist, queue_size=1).publish(bad)
+            pub_cmd_in.publish(bad)
         n += 1
         lag = wall0 + s / rtf - time.time()
         if lag > 0:
