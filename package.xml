@@ -34,6 +34,7 @@
   <depend>libopencv-dev</depend>
   <depend>mrpt2</depend>
   <build_depend>pybind11-dev</build_depend>
+  <depend>yaml</depend>
   <exec_depend>message_runtime</exec_depend>
   <exec_depend>rospy</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
@@ -49,5 +50,6 @@
 
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+    <nav_core plugin="${prefix}/nav_core_plugins.xml"/>
   </export>
 </package>

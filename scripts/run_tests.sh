@@ -29,5 +29,7 @@ echo "[test] pytest"
 tail -n 3 "$BUILD/pytest.log" | sed 's/^/[pytest] /'
 
 /usr/bin/python3 "$ROOT/scripts/test_summary.py" "$RESULTS" \
-  --expect gtest-test_vision --expect gtest-test_fusion --expect pytest \
+  --expect gtest-test_vision --expect gtest-test_fusion --expect gtest-test_navigation \
+  --expect gtest-test_localizer.xml --expect gtest-test_localizer_mrpt --expect gtest-test_route_io \
+  --expect gtest-test_plugin_adapter --expect pytest \
   --expect-glob 'rostest-*' --logs "$BUILD/run_tests.log" "$BUILD/pytest.log"

@@ -63,6 +63,13 @@ struct VisionParams {
   double max_angle_deg = 89.0;  ///< upper bound (vertical posts excluded by slope sign)
   double side_margin = 0.15;    ///< a left edge's lower end must lie left of (0.5+margin)*width
   double edge_merge_px = 6.0;   ///< segments this close to the chosen one join its fit
+  /// Beyond the paper: choose the most extreme *consistent* pair (parallel on the floor,
+  /// plausible width) among edge_candidates hypotheses per side. false = paper's rule.
+  bool edge_pairing = true;
+  int edge_candidates = 4;
+  double max_edge_parallelism_deg = 6.0;
+  double expected_width = 1.2;   ///< m, the farm's aisle width for pairing; 0 = unknown
+  double width_tolerance = 0.25; ///< fraction of expected_width a consistent pair may deviate
   double min_aisle_width = 0.5;  ///< m, plausibility of the measured width
   double max_aisle_width = 2.5;  ///< m
   // Navigation lines and yaw.
@@ -78,8 +85,8 @@ struct VisionParams {
   double floor_tolerance = 45;   ///< grey levels: |I - floor median| below this is floor
   // Reliability.
   VisionReliabilityModel reliability_model = VisionReliabilityModel::Improved;
-  double d_min = 0.0004;   ///< m^2, width variance at or below which R_paper = 1
-  double d_max = 0.02;     ///< m^2, width variance at or above which R_paper = 0
+  double d_min = 0.002;    ///< m^2, width variance at or below which R_paper = 1 (doc/VISION.md)
+  double d_max = 0.05;     ///< m^2, width variance at or above which R_paper = 0
   double saturation_level = 250;  ///< grey level counted as saturated
   double saturation_max = 0.25;   ///< saturated ROI fraction at which R_sat = 0
   double parallel_sigma_deg = 4.0;  ///< edge-parallelism scale of the improved cue

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -127,6 +128,9 @@ void VisionParams::validate() const {
           "need 0 <= min_angle_deg < max_angle_deg <= 90");
   require(side_margin >= 0 && side_margin <= 0.5, "side_margin must be in [0, 0.5]");
   require(edge_merge_px >= 0, "edge_merge_px must be >= 0");
+  require(edge_candidates >= 1 && edge_candidates <= 20, "edge_candidates must be in [1, 20]");
+  require(max_edge_parallelism_deg > 0, "max_edge_parallelism_deg must be > 0");
+  require(expected_width >= 0 && width_tolerance > 0, "need expected_width >= 0 and width_tolerance > 0");
   require(min_aisle_width > 0 && min_aisle_width < max_aisle_width, "need 0 < min_aisle_width < max_aisle_width");
   require(nav_fraction > 0 && nav_fraction < 0.5, "nav_fraction must be in (0, 0.5)");
   require(lookahead > 0, "lookahead must be > 0");
@@ -243,16 +247,55 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   // Paper: the edges are the lines of minimum (left) and maximum (right) slope. With
   // v pointing down these are the steepest left-leaning and right-leaning segments, i.e.
   // the innermost lines converging to the vanishing point: the floor/cage junctions.
-  EdgeFit fl, fr;
-  if (!left.empty()) {
-    const Seg& steepest =
-        *std::min_element(left.begin(), left.end(), [](const Seg& p, const Seg& q) { return p.slope < q.slope; });
-    fl = fitEdge(steepest, left, P.edge_merge_px);
-  }
-  if (!right.empty()) {
-    const Seg& steepest =
-        *std::max_element(right.begin(), right.end(), [](const Seg& p, const Seg& q) { return p.slope < q.slope; });
-    fr = fitEdge(steepest, right, P.edge_merge_px);
+  std::sort(left.begin(), left.end(), [](const Seg& p, const Seg& q) { return p.slope < q.slope; });
+  std::sort(right.begin(), right.end(), [](const Seg& p, const Seg& q) { return p.slope > q.slope; });
+  // Distinct edge hypotheses per side, most extreme first (index 0 = the paper's choice).
+  auto hypotheses = [&](const std::vector<Seg>& side) {
+    std::vector<EdgeFit> out;
+    const size_t k_max = P.edge_pairing ? static_cast<size_t>(P.edge_candidates) : 1;
+    for (size_t k = 0; k < side.size() && out.size() < k_max; ++k) {
+      bool dup = false;
+      for (const EdgeFit& e : out) {
+        const cv::Point2d a(e.seg[0], e.seg[1]), b(e.seg[2], e.seg[3]);
+        dup = dup || (pointLineDistance(side[k].lo, a, b) <= P.edge_merge_px &&
+                      pointLineDistance(side[k].hi, a, b) <= P.edge_merge_px);
+      }
+      if (dup) continue;
+      const EdgeFit f = fitEdge(side[k], side, P.edge_merge_px);
+      if (f.ok) out.push_back(f);
+    }
+    return out;
+  };
+  const std::vector<EdgeFit> hl = hypotheses(left), hr = hypotheses(right);
+  EdgeFit fl = hl.empty() ? EdgeFit{} : hl[0], fr = hr.empty() ? EdgeFit{} : hr[0];
+  if (P.edge_pairing && hl.size() + hr.size() > 2) {
+    // Beyond the paper: a floor stain or a puddle's rim can be steeper than the real
+    // boundary. The two true edges are parallel on the floor and a plausible width
+    // apart, so take the most extreme pair that is; if no pair is, keep the paper's
+    // pair (its reliability then falls through the parallelism cue).
+    int best = std::numeric_limits<int>::max();
+    double best_par = 0;
+    for (size_t i = 0; i < hl.size(); ++i) {
+      FloorLine a;
+      if (!floorLineFromImage(H_floor_from_img_, hl[i].seg, &a)) continue;
+      for (size_t j = 0; j < hr.size(); ++j) {
+        FloorLine b;
+        if (!floorLineFromImage(H_floor_from_img_, hr[j].seg, &b)) continue;
+        const double par = std::acos(std::clamp(a.dir.dot(b.dir), -1.0, 1.0));
+        const Eigen::Vector2d dm = (a.dir + b.dir).normalized();
+        const double width = Eigen::Vector2d(-dm.y(), dm.x()).dot(a.point - b.point);
+        if (width < P.min_aisle_width || width > P.max_aisle_width || par > P.max_edge_parallelism_deg * M_PI / 180.0)
+          continue;
+        if (P.expected_width > 0 && std::abs(width - P.expected_width) > P.width_tolerance * P.expected_width) continue;
+        const int cost = static_cast<int>(i + j);
+        if (cost < best || (cost == best && par < best_par)) {
+          best = cost;
+          best_par = par;
+          fl = hl[i];
+          fr = hr[j];
+        }
+      }
+    }
   }
   r.has_left_edge = fl.ok;
   r.has_right_edge = fr.ok;

@@ -45,6 +45,11 @@ VisionParams paramsFromConfig(const VisionConfig& c) {
   p.max_angle_deg = c.max_angle_deg;
   p.side_margin = c.side_margin;
   p.edge_merge_px = c.edge_merge_px;
+  p.edge_pairing = c.edge_pairing;
+  p.edge_candidates = c.edge_candidates;
+  p.max_edge_parallelism_deg = c.max_edge_parallelism_deg;
+  p.expected_width = c.expected_width;
+  p.width_tolerance = c.width_tolerance;
   p.min_aisle_width = c.min_aisle_width;
   p.max_aisle_width = c.max_aisle_width;
   p.nav_line = static_cast<NavLine>(c.nav_line);

@@ -95,7 +95,8 @@ PYBIND11_MODULE(_core, m) {
   CN_RW(gamma_enabled); CN_RW(gamma_min); CN_RW(gamma_max); CN_RW(blur_kernel);
   CN_RW(canny_low); CN_RW(canny_high); CN_RW(hough_rho); CN_RW(hough_theta_deg); CN_RW(hough_threshold);
   CN_RW(hough_min_length); CN_RW(hough_max_gap); CN_RW(min_angle_deg); CN_RW(max_angle_deg);
-  CN_RW(side_margin); CN_RW(edge_merge_px); CN_RW(min_aisle_width); CN_RW(max_aisle_width);
+  CN_RW(side_margin); CN_RW(edge_merge_px); CN_RW(edge_pairing); CN_RW(edge_candidates);
+  CN_RW(max_edge_parallelism_deg); CN_RW(expected_width); CN_RW(width_tolerance); CN_RW(min_aisle_width); CN_RW(max_aisle_width);
   CN_RW(nav_fraction); CN_RW(nav_line); CN_RW(lookahead); CN_RW(yaw_mode);
   CN_RW(bev_x_min); CN_RW(bev_x_max); CN_RW(bev_y_half); CN_RW(bev_resolution); CN_RW(floor_tolerance);
   CN_RW(reliability_model); CN_RW(d_min); CN_RW(d_max); CN_RW(saturation_level); CN_RW(saturation_max);

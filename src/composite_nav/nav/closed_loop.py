@@ -1,0 +1,191 @@
+"""Deterministic closed loop: the Python simulator drives the C++ core (vision pipeline,
+MRPT localizer, navigator) through the bindings, step by step, with no ROS timing.
+
+Same scenario + seed + config -> same numbers. The metrics are those of the paper's
+Table I on the ground-truth trajectory: RMSE / MAE / MDev of the lateral deviation from
+the expected navigation line, and the RMSE of the angular deviation (rad).
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional
+
+import numpy as np
+
+from composite_nav import _core
+from composite_nav.sim import Simulator, load_scenario
+from composite_nav.tools import metrics
+
+MODES = {"fusion": _core.FusionMode.Fusion, "vision_only": _core.FusionMode.VisionOnly,
+         "laser_only": _core.FusionMode.LaserOnly}
+
+
+@dataclass
+class RunConfig:
+    scenario: str
+    mode: str = "fusion"
+    seed: int = 0
+    length: Optional[float] = None   # m: truncate the route's first leg (tests)
+    variant: str = "improved"        # "improved" or "paper" (eq. 13 on the paper's reliabilities, no gating/smoothing)
+    camera_rate: Optional[float] = None  # Hz override of the scenario's camera rate
+    control_rate: float = 20.0
+    sim_dt: float = 0.01
+    max_time: float = 200.0          # s of simulated time before giving up
+    nav_overrides: Dict[str, float] = field(default_factory=dict)
+    sim_overrides: Dict[str, float] = field(default_factory=dict)  # e.g. {"glare.intensity": 20}
+
+
+@dataclass
+class RunResult:
+    config: RunConfig
+    t: np.ndarray
+    gt: np.ndarray        # (N, 3) x, y, yaw in map at control ticks
+    lateral: np.ndarray   # (N,) m, + left of the expected line
+    angular: np.ndarray   # (N,) rad
+    along: np.ndarray     # (N,) m along the expected line
+    log: Dict[str, np.ndarray]
+    metrics: Dict[str, float]
+    line: np.ndarray      # (2, 2) expected line
+    finished: bool
+
+
+def nav_params(mode: str, variant: str, overrides: Optional[Dict[str, float]] = None):
+    p = _core.NavigationParams()
+    p.mode = MODES[mode]
+    if variant == "paper":
+        p.reliability_model = _core.VisionReliabilityModel.Paper
+        p.gating = False
+        p.smoothing_tau = 0.0
+    elif variant != "improved":
+        raise ValueError(f"unknown variant {variant!r}")
+    for k, v in (overrides or {}).items():
+        setattr(p, k, v)
+    p.validate()
+    return p
+
+
+def vision_params(variant: str, leg) -> "_core.VisionParams":
+    """The paper's variant uses its edge rule (extreme slopes only); ours pairs edges."""
+    p = _core.VisionParams()
+    p.edge_pairing = variant != "paper"
+    p.expected_width = leg.aisle_width
+    p.nav_line = _core.NavLine.Left if leg.line == "left" else _core.NavLine.Right
+    p.validate()
+    return p
+
+
+def _camera(sim) -> "_core.CameraModel":
+    c = _core.CameraModel()
+    for k in ("fx", "fy", "cx", "cy", "width", "height", "cam_x", "cam_y", "cam_z", "cam_pitch", "cam_roll"):
+        setattr(c, k, getattr(sim.camera, k))
+    return c
+
+
+def _legs(route) -> List["_core.RouteLeg"]:
+    legs = []
+    for r in route:
+        leg = _core.RouteLeg()
+        leg.kind = _core.LegKind.Aisle
+        # The navigator wants the aisle centre line; the scenario gives the nav line ends.
+        (sx, sy), (ex, ey) = r.start, r.end
+        d = math.atan2(ey - sy, ex - sx)
+        off = r.line_y - r.aisle_y_c  # nav line relative to the centre, along the left normal for +x legs
+        nx, ny = -math.sin(d), math.cos(d)
+        sign = 1.0 if abs(d) < math.pi / 2 else -1.0
+        leg.x0, leg.y0 = sx - sign * off * nx, sy - sign * off * ny
+        leg.x1, leg.y1 = ex - sign * off * nx, ey - sign * off * ny
+        leg.width = r.aisle_width
+        leg.line = _core.NavLine.Left if r.line == "left" else _core.NavLine.Right
+        legs.append(leg)
+    return legs
+
+
+def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> RunResult:
+    sc = load_scenario(cfg.scenario, overrides=dict(cfg.sim_overrides) or None)
+    if cfg.camera_rate:
+        sc.camera.rate = cfg.camera_rate
+    if cfg.length is not None:
+        leg0 = sc.route[0]
+        (sx, sy), (ex, ey) = leg0.start, leg0.end
+        L = math.hypot(ex - sx, ey - sy)
+        f = min(1.0, cfg.length / L)
+        leg0.end = (sx + f * (ex - sx), sy + f * (ey - sy))
+        sc.route = [leg0]
+    sim = Simulator(sc, seed=cfg.seed)
+    s = sim.reset()
+    route = sim.route
+    line = np.array([route[0].start, route[0].end], dtype=float)
+
+    vision = _core.VisionPipeline(vision_params(cfg.variant, route[0]), _camera(sim))
+    lp = _core.LocalizerParams()
+    lp.seed = cfg.seed + 1
+    loc = _core.Localizer(lp)
+    with tempfile.TemporaryDirectory() as d:
+        loc.load_map(sim.map_yaml(d))
+    x0, y0, a0 = s.gt_pose
+    loc.init_gaussian(x0, y0, a0, 0.1 ** 2, 0.1 ** 2, math.radians(3) ** 2)
+    nav = _core.Navigator(nav_params(cfg.mode, cfg.variant, cfg.nav_overrides), _legs(route))
+    las = sim.laser
+
+    ctrl_dt = 1.0 / cfg.control_rate
+    next_ctrl = 0.0
+    v = w = 0.0
+    rows = []
+    t = 0.0
+    while t < cfg.max_time and not nav.done:
+        s = sim.step(v, w, cfg.sim_dt)
+        t = s.t
+        for stamp, img in s.images:
+            r = vision.process(img)
+            vi = _core.VisionInput()
+            vi.valid = r.valid
+            vi.stamp = stamp
+            if r.valid:
+                vi.yaw = list(r.yaw_lookaheads)
+                vi.lateral = list(r.lateral_offsets)
+            vi.reliability = r.reliability_improved
+            vi.reliability_paper = r.reliability_paper
+            nav.set_vision(vi)
+            last_vision = r
+        for stamp, ranges in s.scans:
+            ox, oy, oa = s.odom_pose
+            e = loc.update(ox, oy, oa, ranges, las.angle_min, las.angle_increment, las.range_min, las.range_max,
+                           las.x, las.y, 0.0, stamp)
+            if e.valid:
+                li = _core.LaserInput()
+                # Like amcl, the pose is published whatever the filter's state; the
+                # reliability (0 unless Tracking) tells the fusion how far to trust it.
+                li.valid = e.state != _core.LocalizerState.Uninitialized
+                li.stamp = stamp
+                li.x, li.y, li.yaw = e.x, e.y, e.yaw
+                li.reliability = e.reliability
+                li.reliability_paper = _core.laser_reliability(e.ellipse_major, e.ellipse_minor, lp.r_min, lp.r_max)
+                nav.set_laser(li)
+        if t + 1e-9 >= next_ctrl:
+            next_ctrl += ctrl_dt
+            nav.set_yaw_rate(s.odom_twist[1])
+            o = nav.step(t, ctrl_dt)
+            v, w = o.v, o.w
+            rows.append((t, *s.gt_pose, o.v, o.w, o.yaw_vision, o.yaw_laser, o.yaw_fused, o.weight_vision,
+                         o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
+                         float(o.laser_gated)))
+            if progress is not None:
+                progress(o.along)
+    a = np.array(rows, dtype=float)
+    names = ["t", "x", "y", "yaw", "v", "w", "yaw_vision", "yaw_laser", "yaw_fused", "weight_vision",
+             "weight_laser", "fused_valid", "phase", "vision_gated", "laser_gated"]
+    log = {n: a[:, i] for i, n in enumerate(names)}
+    xy = a[:, 1:3]
+    lat = metrics.lateral_deviation(xy, line)
+    ang = metrics.angular_deviation(a[:, 3], line)
+    along = metrics.along_line(xy, line)
+    # Evaluate on the aisle itself (as the paper does): from 1 m after the start, where
+    # the initial transient of the start pose has died out, to the end.
+    sel = (along >= 1.0) & (along <= metrics.line_length(line))
+    m = {"rmse_m": metrics.rmse(lat[sel]), "mae_m": metrics.mae(lat[sel]), "mdev_m": metrics.mdev(lat[sel]),
+         "ang_rmse_rad": metrics.rmse(ang[sel]), "samples": int(sel.sum()), "duration_s": float(a[-1, 0]),
+         "stopped_fraction": float(np.mean(np.abs(a[sel, 4]) < 0.02)) if sel.any() else float("nan")}
+    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, bool(nav.done))
