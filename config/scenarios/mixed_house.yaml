@@ -20,8 +20,8 @@ water:
   footprint_length: 0.8
   footprint_min: 0.3
   max_affect_range: 10.0
-  reflectance_scale: 1.0
-  wet_albedo_scale: 0.65
+  reflectance_scale: 0.3   # same calibration as waterlogged.yaml
+  wet_albedo_scale: 0.9
 laser: {rate: 25.0, noise_std: 0.012, bias_max: 0.03, mesh_pass_prob: 0.12, mesh_depth_mean: 0.35}
 odom: {v_scale_std: 0.01, w_scale_std: 0.03, yaw_drift_std: 0.002, v_noise: 0.01, w_noise: 0.01,
        wet_slip_scale: 4.0, wet_v_slip: 0.03}

@@ -21,8 +21,11 @@ water:
   footprint_length: 0.8       # m of floor in front of the hit where water causes multipath
   footprint_min: 0.3          # m
   max_affect_range: 10.0      # m
-  reflectance_scale: 1.0
-  wet_albedo_scale: 0.65
+  # Calibrated once (doc/CALIBRATION.md): the paper reports the vision as reliable on
+  # the wet floor (R_vision 0.84), i.e. low visual contrast of its puddles; the sim's
+  # first setting (reflectance 1.0, albedo 0.65) made every puddle rim an edge.
+  reflectance_scale: 0.3
+  wet_albedo_scale: 0.9
 laser: {rate: 25.0, noise_std: 0.012, bias_max: 0.03, mesh_pass_prob: 0.12, mesh_depth_mean: 0.35}
 odom: {v_scale_std: 0.01, w_scale_std: 0.03, yaw_drift_std: 0.002, v_noise: 0.01, w_noise: 0.01,
        wet_slip_scale: 4.0, wet_v_slip: 0.03}

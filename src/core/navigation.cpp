@@ -29,6 +29,7 @@ void NavigationParams::validate() const {
   require(steer_gain > 0, "steer_gain must be > 0");
   require(turn_in_place_yaw > 0 && turn_in_place_yaw < M_PI, "turn_in_place_yaw must be in (0, pi)");
   require(goal_tolerance > 0, "goal_tolerance must be > 0");
+  require(aisle_end_zone >= 0, "aisle_end_zone must be >= 0");
 }
 
 PathSegment legPath(const RouteLeg& leg, double frac) {
@@ -201,7 +202,7 @@ NavOutput Navigator::step(double now, double dt) {
 
   NavigationParams fp = P;
   // Aisle ends and transits between aisles: no aisle is visible, the laser alone steers.
-  if (leg.kind == RouteLeg::Kind::Transit) fp.mode = FusionMode::LaserOnly;
+  if (leg.kind == RouteLeg::Kind::Transit || last_along_ > len - P.aisle_end_zone) fp.mode = FusionMode::LaserOnly;
   bool vg = false, lg = false;
   const FusedYaw f = fusion_.step(vs, ls, now, yaw_rate_, fp, &vg, &lg);
   out.vision_gated = vg;

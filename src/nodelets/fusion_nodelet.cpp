@@ -45,6 +45,7 @@ NavigationParams paramsFromConfig(const FusionConfig& c) {
   p.steer_gain = c.steer_gain;
   p.turn_in_place_yaw = c.turn_in_place_yaw;
   p.goal_tolerance = c.goal_tolerance;
+  p.aisle_end_zone = c.aisle_end_zone;
   return p;
 }
 

@@ -41,7 +41,7 @@ void bindControl(py::module_& m) {
   CN_RW(mode); CN_RW(reliability_model); CN_RW(stale_timeout); CN_RW(min_reliability); CN_RW(gating);
   CN_RW(gate_yaw); CN_RW(smoothing_tau); CN_RW(nav_fraction); CN_RW(lookahead); CN_RW(max_vel_x);
   CN_RW(max_vel_theta); CN_RW(acc_lim_x); CN_RW(acc_lim_theta); CN_RW(steer_gain); CN_RW(turn_in_place_yaw);
-  CN_RW(goal_tolerance);
+  CN_RW(goal_tolerance); CN_RW(aisle_end_zone);
 #undef CN_RW
 
   py::class_<VisionInput>(m, "VisionInput")

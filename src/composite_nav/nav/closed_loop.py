@@ -84,9 +84,30 @@ def _camera(sim) -> "_core.CameraModel":
     return c
 
 
-def _legs(route) -> List["_core.RouteLeg"]:
-    legs = []
-    for r in route:
+def _transit(a, b) -> "_core.RouteLeg":
+    t = _core.RouteLeg()
+    t.kind = _core.LegKind.Transit
+    t.x0, t.y0 = a
+    t.x1, t.y1 = b
+    return t
+
+
+def _legs(route):
+    """Navigator legs for a scenario route, and the navigator index of each aisle leg.
+
+    Consecutive aisles that are not collinear are joined through the cross aisle between
+    them by transit legs (driven on the laser alone): out along the first aisle's line to
+    the cross aisle's middle, across, and into the next aisle's line."""
+    legs, index = [], []
+    for i, r in enumerate(route):
+        if i > 0:
+            (px, py), (sx, sy) = route[i - 1].end, r.start
+            if abs(py - sy) > 1e-6:
+                xm = 0.5 * (px + sx)
+                for a, b in (((px, py), (xm, py)), ((xm, py), (xm, sy)), ((xm, sy), (sx, sy))):
+                    if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6:
+                        legs.append(_transit(a, b))
+        index.append(len(legs))
         leg = _core.RouteLeg()
         leg.kind = _core.LegKind.Aisle
         # The navigator wants the aisle centre line; the scenario gives the nav line ends.
@@ -100,7 +121,7 @@ def _legs(route) -> List["_core.RouteLeg"]:
         leg.width = r.aisle_width
         leg.line = _core.NavLine.Left if r.line == "left" else _core.NavLine.Right
         legs.append(leg)
-    return legs
+    return legs, index
 
 
 def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> RunResult:
@@ -127,7 +148,8 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
         loc.load_map(sim.map_yaml(d))
     x0, y0, a0 = s.gt_pose
     loc.init_gaussian(x0, y0, a0, 0.1 ** 2, 0.1 ** 2, math.radians(3) ** 2)
-    nav = _core.Navigator(nav_params(cfg.mode, cfg.variant, cfg.nav_overrides), _legs(route))
+    nav_legs, aisle_index = _legs(route)
+    nav = _core.Navigator(nav_params(cfg.mode, cfg.variant, cfg.nav_overrides), nav_legs)
     las = sim.laser
 
     ctrl_dt = 1.0 / cfg.control_rate
@@ -171,20 +193,29 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             v, w = o.v, o.w
             rows.append((t, *s.gt_pose, o.v, o.w, o.yaw_vision, o.yaw_laser, o.yaw_fused, o.weight_vision,
                          o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
-                         float(o.laser_gated)))
+                         float(o.laser_gated), float(o.leg)))
             if progress is not None:
                 progress(o.along)
     a = np.array(rows, dtype=float)
     names = ["t", "x", "y", "yaw", "v", "w", "yaw_vision", "yaw_laser", "yaw_fused", "weight_vision",
-             "weight_laser", "fused_valid", "phase", "vision_gated", "laser_gated"]
+             "weight_laser", "fused_valid", "phase", "vision_gated", "laser_gated", "leg"]
     log = {n: a[:, i] for i, n in enumerate(names)}
     xy = a[:, 1:3]
-    lat = metrics.lateral_deviation(xy, line)
-    ang = metrics.angular_deviation(a[:, 3], line)
-    along = metrics.along_line(xy, line)
-    # Evaluate on the aisle itself (as the paper does): from 1 m after the start, where
-    # the initial transient of the start pose has died out, to the end.
-    sel = (along >= 1.0) & (along <= metrics.line_length(line))
+    # Lateral / angular deviation of each sample from the aisle leg it belongs to; samples
+    # on transits are not evaluated. Evaluate on the aisle itself (as the paper does):
+    # from 1 m after the start, where the start transient has died out, to the start of
+    # the aisle-end zone, where every mode drives on the laser alone.
+    lat = np.full(len(a), np.nan)
+    ang = np.full(len(a), np.nan)
+    along = np.full(len(a), np.nan)
+    sel = np.zeros(len(a), dtype=bool)
+    for r, k in zip(route, aisle_index):
+        ln = np.array([r.start, r.end], dtype=float)
+        on = log["leg"] == k
+        lat[on] = metrics.lateral_deviation(xy[on], ln)
+        ang[on] = metrics.angular_deviation(a[on, 3], ln)
+        along[on] = metrics.along_line(xy[on], ln)
+        sel |= on & (along >= 1.0) & (along <= metrics.line_length(ln) - nav.params.aisle_end_zone)
     m = {"rmse_m": metrics.rmse(lat[sel]), "mae_m": metrics.mae(lat[sel]), "mdev_m": metrics.mdev(lat[sel]),
          "ang_rmse_rad": metrics.rmse(ang[sel]), "samples": int(sel.sum()), "duration_s": float(a[-1, 0]),
          "stopped_fraction": float(np.mean(np.abs(a[sel, 4]) < 0.02)) if sel.any() else float("nan")}
