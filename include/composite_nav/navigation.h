@@ -59,6 +59,11 @@ struct NavigationParams {
   double turn_in_place_yaw = 0.8;  ///< rad; beyond this the robot stops and turns
   double goal_tolerance = 0.15;    ///< m along the leg
   double aisle_end_zone = 1.0;     ///< m: the last part of an aisle leg is driven on the laser alone
+  // Improved laser reliability: cross-track standard deviation and match score bounds.
+  double laser_ct_std_min = 0.02;  ///< m, at or below: R = 1
+  double laser_ct_std_max = 0.15;  ///< m, at or above: R = 0
+  double laser_match_min = 0.3;    ///< match score at or below: R = 0
+  double laser_match_good = 0.7;   ///< match score at or above: no penalty
   /** Throws std::invalid_argument naming the first bad field. */
   void validate() const;
 };
@@ -78,8 +83,15 @@ struct LaserInput {
   bool valid = false;
   double stamp = -1;
   double x = 0, y = 0, yaw = 0;  ///< pose of base_link in map
-  double reliability = 0;        ///< improved (ellipse x match score)
+  double reliability = 0;        ///< the localizer's own (ellipse x match score)
   double reliability_paper = 0;  ///< ellipse only (eq. 11-12)
+  /// Optional xy covariance (m^2) and scan-match score: when has_covariance, the improved
+  /// model uses the standard deviation across the path instead of the whole ellipse (in
+  /// an aisle the ellipse is dominated by the along-track uncertainty, which does not
+  /// matter for line following).
+  bool has_covariance = false;
+  double cov_xx = 0, cov_xy = 0, cov_yy = 0;
+  double match_score = 1.0;
 };
 
 enum class NavPhase { Idle = 0, Following = 1, Turning = 2, Dwelling = 3, Stopping = 4, Done = 5 };

@@ -30,6 +30,8 @@ void NavigationParams::validate() const {
   require(turn_in_place_yaw > 0 && turn_in_place_yaw < M_PI, "turn_in_place_yaw must be in (0, pi)");
   require(goal_tolerance > 0, "goal_tolerance must be > 0");
   require(aisle_end_zone >= 0, "aisle_end_zone must be >= 0");
+  require(laser_ct_std_min >= 0 && laser_ct_std_min < laser_ct_std_max, "need 0 <= laser_ct_std_min < laser_ct_std_max");
+  require(laser_match_min < laser_match_good, "need laser_match_min < laser_match_good");
 }
 
 PathSegment legPath(const RouteLeg& leg, double frac) {
@@ -163,7 +165,18 @@ NavOutput Navigator::step(double now, double dt) {
     ls.valid = true;
     ls.yaw = lr.yaw;
     ls.lateral = lr.cross_track;
-    ls.reliability = P.reliability_model == VisionReliabilityModel::Paper ? laser_.reliability_paper : laser_.reliability;
+    if (P.reliability_model == VisionReliabilityModel::Paper) {
+      ls.reliability = laser_.reliability_paper;
+    } else if (laser_.has_covariance) {
+      const double dx = path.x1 - path.x0, dy = path.y1 - path.y0, n = std::hypot(dx, dy);
+      const double nx = -dy / n, ny = dx / n;
+      const double var_ct = nx * nx * laser_.cov_xx + 2 * nx * ny * laser_.cov_xy + ny * ny * laser_.cov_yy;
+      const double r_ct = normalizeDecreasing(std::sqrt(std::max(0.0, var_ct)), P.laser_ct_std_min, P.laser_ct_std_max);
+      const double r_match = std::clamp((laser_.match_score - P.laser_match_min) / (P.laser_match_good - P.laser_match_min), 0.0, 1.0);
+      ls.reliability = r_ct * r_match;
+    } else {
+      ls.reliability = laser_.reliability;
+    }
     ls.stamp = laser_.stamp;
     last_along_ = lr.along;
   } else {

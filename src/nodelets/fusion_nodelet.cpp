@@ -46,6 +46,10 @@ NavigationParams paramsFromConfig(const FusionConfig& c) {
   p.turn_in_place_yaw = c.turn_in_place_yaw;
   p.goal_tolerance = c.goal_tolerance;
   p.aisle_end_zone = c.aisle_end_zone;
+  p.laser_ct_std_min = c.laser_ct_std_min;
+  p.laser_ct_std_max = c.laser_ct_std_max;
+  p.laser_match_min = c.laser_match_min;
+  p.laser_match_good = c.laser_match_good;
   return p;
 }
 
@@ -209,6 +213,15 @@ class FusionNodelet : public nodelet::Nodelet {
       // LaserYaw carries one reliability (eq. 11-12 with the sign fixed): both models use it.
       in.reliability = msg->reliability;
       in.reliability_paper = msg->reliability;
+      // The improved model uses the spread across the path, from the full covariance.
+      if (std::isfinite(msg->covariance[0]) && std::isfinite(msg->covariance[1]) && std::isfinite(msg->covariance[4]) &&
+          std::isfinite(msg->match_score)) {
+        in.has_covariance = true;
+        in.cov_xx = msg->covariance[0];
+        in.cov_xy = msg->covariance[1];
+        in.cov_yy = msg->covariance[4];
+        in.match_score = msg->state == LaserYaw::STATE_TRACKING ? msg->match_score : 0.0;
+      }
     } else {
       ++laser_invalid_;
       NODELET_WARN_THROTTLE(5, "laser_yaw invalid (%s): laser not used", msg->reason.c_str());

@@ -41,7 +41,8 @@ void bindControl(py::module_& m) {
   CN_RW(mode); CN_RW(reliability_model); CN_RW(stale_timeout); CN_RW(min_reliability); CN_RW(gating);
   CN_RW(gate_yaw); CN_RW(smoothing_tau); CN_RW(nav_fraction); CN_RW(lookahead); CN_RW(max_vel_x);
   CN_RW(max_vel_theta); CN_RW(acc_lim_x); CN_RW(acc_lim_theta); CN_RW(steer_gain); CN_RW(turn_in_place_yaw);
-  CN_RW(goal_tolerance); CN_RW(aisle_end_zone);
+  CN_RW(goal_tolerance); CN_RW(aisle_end_zone); CN_RW(laser_ct_std_min); CN_RW(laser_ct_std_max);
+  CN_RW(laser_match_min); CN_RW(laser_match_good);
 #undef CN_RW
 
   py::class_<VisionInput>(m, "VisionInput")
@@ -60,7 +61,12 @@ void bindControl(py::module_& m) {
       .def_readwrite("y", &LaserInput::y)
       .def_readwrite("yaw", &LaserInput::yaw)
       .def_readwrite("reliability", &LaserInput::reliability)
-      .def_readwrite("reliability_paper", &LaserInput::reliability_paper);
+      .def_readwrite("reliability_paper", &LaserInput::reliability_paper)
+      .def_readwrite("has_covariance", &LaserInput::has_covariance)
+      .def_readwrite("cov_xx", &LaserInput::cov_xx)
+      .def_readwrite("cov_xy", &LaserInput::cov_xy)
+      .def_readwrite("cov_yy", &LaserInput::cov_yy)
+      .def_readwrite("match_score", &LaserInput::match_score);
   py::class_<NavOutput>(m, "NavOutput")
       .def_readonly("v", &NavOutput::v)
       .def_readonly("w", &NavOutput::w)

@@ -237,6 +237,42 @@ TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   EXPECT_NEAR(r.y, 3.2, 0.05);
 }
 
+TEST(Navigation, ImprovedLaserReliabilityIgnoresAlongTrackSpread) {
+  // A tall ellipse along the aisle (0.4 m along, 1 cm across): the paper's ellipse-size
+  // reliability is ~0, the cross-track one is 1, so the laser steers alone.
+  NavigationParams p;
+  Navigator nav(p, {aisle(40)});
+  Robot r;
+  r.y = 0.2;
+  LaserInput l;
+  l.valid = true;
+  l.stamp = 1.0;
+  l.x = r.x;
+  l.y = r.y;
+  l.reliability = l.reliability_paper = 0.0;
+  l.has_covariance = true;
+  l.cov_xx = 0.4 * 0.4;
+  l.cov_yy = 0.01 * 0.01;
+  l.match_score = 0.9;
+  nav.setLaser(l);
+  NavOutput o = nav.step(1.0, 0.05);
+  EXPECT_TRUE(o.fused_valid) << o.reason;
+  EXPECT_NEAR(o.weight_laser, 1.0, 1e-9);
+  // The same spread across the aisle: unreliable, nothing to steer by.
+  l.cov_xx = 0.01 * 0.01;
+  l.cov_yy = 0.4 * 0.4;
+  nav.setLaser(l);
+  o = nav.step(1.05, 0.05);
+  EXPECT_FALSE(o.fused_valid);
+  EXPECT_EQ(o.phase, NavPhase::Stopping);
+  // A poor scan match lowers it too.
+  l.cov_yy = 0.01 * 0.01;
+  l.match_score = 0.5;
+  nav.setLaser(l);
+  o = nav.step(1.1, 0.05);
+  EXPECT_NEAR(o.weight_laser, 0.5, 1e-9);
+}
+
 TEST(Navigation, WrapperCorrectionSignAndLimits) {
   NavigationParams p;
   double v, w;

@@ -59,6 +59,8 @@ def nav_params(mode: str, variant: str, overrides: Optional[Dict[str, float]] = 
         p.reliability_model = _core.VisionReliabilityModel.Paper
         p.gating = False
         p.smoothing_tau = 0.0
+        # eq. 13 is only undefined at R_v + R_l = 0; no extra threshold in the paper.
+        p.min_reliability = 1e-6
     elif variant != "improved":
         raise ValueError(f"unknown variant {variant!r}")
     for k, v in (overrides or {}).items():
@@ -135,7 +137,8 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
         f = min(1.0, cfg.length / L)
         leg0.end = (sx + f * (ex - sx), sy + f * (ey - sy))
         sc.route = [leg0]
-    sim = Simulator(sc, seed=cfg.seed)
+    # laser_only never looks at the camera: skip rendering (same seed streams otherwise).
+    sim = Simulator(sc, seed=cfg.seed, render=cfg.mode != "laser_only")
     s = sim.reset()
     route = sim.route
     line = np.array([route[0].start, route[0].end], dtype=float)
@@ -157,7 +160,9 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     v = w = 0.0
     rows = []
     t = 0.0
-    while t < cfg.max_time and not nav.done:
+    route_len = sum(math.hypot(l.x1 - l.x0, l.y1 - l.y0) for l in nav_legs)
+    max_time = min(cfg.max_time, 2.0 * route_len / nav.params.max_vel_x + 20.0)
+    while t < max_time and not nav.done:
         s = sim.step(v, w, cfg.sim_dt)
         t = s.t
         for stamp, img in s.images:
@@ -185,6 +190,10 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
                 li.x, li.y, li.yaw = e.x, e.y, e.yaw
                 li.reliability = e.reliability
                 li.reliability_paper = _core.laser_reliability(e.ellipse_major, e.ellipse_minor, lp.r_min, lp.r_max)
+                cov = e.covariance
+                li.has_covariance = True
+                li.cov_xx, li.cov_xy, li.cov_yy = cov[0][0], cov[0][1], cov[1][1]
+                li.match_score = e.match_score if e.state == _core.LocalizerState.Tracking else 0.0
                 nav.set_laser(li)
         if t + 1e-9 >= next_ctrl:
             next_ctrl += ctrl_dt
