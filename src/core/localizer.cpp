@@ -451,7 +451,10 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
 
   const Pose2 incr = between(odom_at_update_, odom);
   const bool moved = std::hypot(incr.x, incr.y) >= params_.update_min_d || std::abs(incr.yaw) >= params_.update_min_a;
-  if (have_odom_ && !moved) {
+  // Until the filter tracks, every scan updates it (as amcl forces an update after an
+  // initial pose): a robot that waits for a reliable pose before it moves would otherwise
+  // never get one.
+  if (have_odom_ && !moved && state_ == State::Tracking) {
     // Carry the last filter estimate forward by odometry.
     LocalizerEstimate e = last_;
     e.pose = compose(map_to_odom_, odom);

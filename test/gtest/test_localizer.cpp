@@ -485,13 +485,22 @@ TEST(Localizer, SkipsFilterUntilMotionAndCarriesPoseByOdometry) {
   const auto r = cn_test::makeScan(map, {4.0, 5.75, 0.0}, L, ScanNoise{}, rng);
   auto e = loc.update({0, 0, 0}, cn_test::scanInput(r, L, 0.0), {L.x, L.y, L.yaw});
   EXPECT_TRUE(e.filter_updated);  // first scan always
+  // Until it tracks, every scan updates the filter even without motion (a robot waiting
+  // for a reliable pose before moving must get one).
+  double t = 0.0;
+  for (int i = 0; i < 30 && loc.state() != Localizer::State::Tracking; ++i) {
+    t += 0.04;
+    e = loc.update({0, 0, 0}, cn_test::scanInput(r, L, t), {L.x, L.y, L.yaw});
+    EXPECT_TRUE(e.filter_updated);
+  }
+  ASSERT_EQ(loc.state(), Localizer::State::Tracking);
   const Pose2 p0 = e.pose;
-  e = loc.update({0.05, 0, 0}, cn_test::scanInput(r, L, 0.04), {L.x, L.y, L.yaw});  // < update_min_d
+  e = loc.update({0.05, 0, 0}, cn_test::scanInput(r, L, t + 0.04), {L.x, L.y, L.yaw});  // < update_min_d
   EXPECT_TRUE(e.valid);
   EXPECT_FALSE(e.filter_updated);
   EXPECT_EQ(e.reason, "no_motion");
   EXPECT_NEAR(e.pose.x - p0.x, 0.05 * std::cos(p0.yaw), 1e-9);  // carried by odometry
-  e = loc.update({0.15, 0, 0}, cn_test::scanInput(r, L, 0.08), {L.x, L.y, L.yaw});
+  e = loc.update({0.15, 0, 0}, cn_test::scanInput(r, L, t + 0.08), {L.x, L.y, L.yaw});
   EXPECT_TRUE(e.filter_updated);
   // Re-init on a structural change keeps the estimate.
   LocalizerParams p = loc.params();
