@@ -1,0 +1,33 @@
+"""Closed loop at reduced length, per scenario: the simulator drives the C++ core
+(vision, localizer, navigator) through the bindings. Bounds on the fused error and on
+fused <= better single sensor (+ 5 mm: the runs are short, single-seed, and a few mm are
+within the run-to-run spread of the laser). Deterministic: same seed, same numbers."""
+import math
+
+import pytest
+
+_core = pytest.importorskip("composite_nav._core")
+cl = pytest.importorskip("composite_nav.nav.closed_loop")
+
+LENGTH = 5.0  # m of the first aisle
+FUSED_MAX = {"nominal": 0.02, "strong_light": 0.02, "waterlogged": 0.03, "mixed_house": 0.03}
+
+
+@pytest.mark.parametrize("scenario", ["nominal", "strong_light", "waterlogged", "mixed_house"])
+def test_fused_bounded_and_not_worse_than_the_better_single_sensor(scenario):
+    res = {m: cl.run(cl.RunConfig(scenario, m, seed=0, length=LENGTH)) for m in ("fusion", "vision_only", "laser_only")}
+    for m, r in res.items():
+        assert r.metrics["samples"] > 50, f"{scenario}/{m}: too few evaluated samples ({r.metrics})"
+        assert r.finished, f"{scenario}/{m} did not reach the end of the aisle"
+    fused = res["fusion"].metrics["rmse_m"]
+    best_single = min(res["vision_only"].metrics["rmse_m"], res["laser_only"].metrics["rmse_m"])
+    assert math.isfinite(fused)
+    assert fused <= FUSED_MAX[scenario], res["fusion"].metrics
+    assert fused <= best_single + 0.005, {m: r.metrics["rmse_m"] for m, r in res.items()}
+
+
+def test_same_seed_same_numbers():
+    a = cl.run(cl.RunConfig("nominal", "laser_only", seed=3, length=3.0))
+    b = cl.run(cl.RunConfig("nominal", "laser_only", seed=3, length=3.0))
+    assert a.metrics == b.metrics
+    assert (a.gt == b.gt).all()
