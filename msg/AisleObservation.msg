@@ -20,7 +20,7 @@ float64[2] yaw_lookaheads       # look-ahead yaw towards each nav line, rad
 
 float64 reliability             # the reliability the fusion uses (default model), [0,1]
 float64 reliability_paper       # eq. 8-10 with the sign fixed, [0,1]
-float64 reliability_improved    # improved cue (doc/VISION.md), [0,1]
+float64 reliability_improved    # geometric consistency of the edges (README, doc/VISION.md), [0,1]
 float64 width_variance          # D_V: variance of the segmented floor width over bird's-eye rows, m^2
 float64 saturated_fraction      # fraction of ROI pixels at >= 250 before gamma
 float64 edge_parallelism        # angle between the two edges on the floor, rad

@@ -88,8 +88,9 @@ struct VisionParams {
   double d_min = 0.002;    ///< m^2, width variance at or below which R_paper = 1 (doc/VISION.md)
   double d_max = 0.05;     ///< m^2, width variance at or above which R_paper = 0
   double saturation_level = 250;  ///< grey level counted as saturated
-  double saturation_max = 0.25;   ///< saturated ROI fraction at which R_sat = 0
   double parallel_sigma_deg = 4.0;  ///< edge-parallelism scale of the improved cue
+  double residual_min_px = 1.0;     ///< edge-fit RMS residual at or below which the fit cue is 1
+  double residual_max_px = 4.0;     ///< at or above which it is 0
 
   /** Throws std::invalid_argument naming the first bad field. */
   void validate() const;

@@ -140,7 +140,8 @@ void VisionParams::validate() const {
           "bird's-eye view larger than 4000 px: raise bev_resolution");
   require(floor_tolerance > 0, "floor_tolerance must be > 0");
   require(d_min >= 0 && d_min < d_max, "need 0 <= d_min < d_max");
-  require(saturation_max > 0 && saturation_level > 0 && saturation_level <= 255, "bad saturation bounds");
+  require(saturation_level > 0 && saturation_level <= 255, "saturation_level must be in (0, 255]");
+  require(residual_min_px >= 0 && residual_min_px < residual_max_px, "need 0 <= residual_min_px < residual_max_px");
   require(parallel_sigma_deg > 0, "parallel_sigma_deg must be > 0");
 }
 
@@ -433,10 +434,18 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   } else {
     r.reliability_paper = 0.0;
   }
-  const double r_sat = normalizeDecreasing(r.saturated_fraction, 0.0, P.saturation_max);
+  // Improved model: geometric consistency of the two edges (parallel on the floor, the
+  // house's width, a tight line fit). Measured on simulated frames (doc/VISION.md) it
+  // ranks the real lateral error far better than the width variance (Spearman -0.77 vs
+  // -0.09): glare ruins the floor mask (and D_V) even when the edges are right.
   const double sig = P.parallel_sigma_deg * M_PI / 180.0;
   const double r_par = std::exp(-0.5 * (r.edge_parallelism / sig) * (r.edge_parallelism / sig));
-  r.reliability_improved = r.reliability_paper * r_sat * r_par;
+  const double r_width =
+      P.expected_width > 0
+          ? std::clamp(1.0 - std::abs(r.aisle_width - P.expected_width) / (P.width_tolerance * P.expected_width), 0.0, 1.0)
+          : 1.0;
+  const double r_fit = normalizeDecreasing(r.edge_residual, P.residual_min_px, P.residual_max_px);
+  r.reliability_improved = r_par * r_width * r_fit;
   r.reliability =
       (P.reliability_model == VisionReliabilityModel::Paper) ? r.reliability_paper : r.reliability_improved;
   r.timings.reliability = msSince(t0);

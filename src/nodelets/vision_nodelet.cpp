@@ -65,7 +65,8 @@ VisionParams paramsFromConfig(const VisionConfig& c) {
   p.d_min = c.d_min;
   p.d_max = c.d_max;
   p.saturation_level = c.saturation_level;
-  p.saturation_max = c.saturation_max;
+  p.residual_min_px = c.residual_min_px;
+  p.residual_max_px = c.residual_max_px;
   p.parallel_sigma_deg = c.parallel_sigma_deg;
   return p;
 }

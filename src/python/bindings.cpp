@@ -99,7 +99,7 @@ PYBIND11_MODULE(_core, m) {
   CN_RW(max_edge_parallelism_deg); CN_RW(expected_width); CN_RW(width_tolerance); CN_RW(min_aisle_width); CN_RW(max_aisle_width);
   CN_RW(nav_fraction); CN_RW(nav_line); CN_RW(lookahead); CN_RW(yaw_mode);
   CN_RW(bev_x_min); CN_RW(bev_x_max); CN_RW(bev_y_half); CN_RW(bev_resolution); CN_RW(floor_tolerance);
-  CN_RW(reliability_model); CN_RW(d_min); CN_RW(d_max); CN_RW(saturation_level); CN_RW(saturation_max);
+  CN_RW(reliability_model); CN_RW(d_min); CN_RW(d_max); CN_RW(saturation_level); CN_RW(residual_min_px); CN_RW(residual_max_px);
   CN_RW(parallel_sigma_deg);
 #undef CN_RW
 

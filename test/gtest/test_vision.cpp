@@ -169,7 +169,30 @@ TEST(Vision, GlareLowersReliability) {
     EXPECT_GT(glare.width_variance, clean.width_variance);
     EXPECT_LT(glare.reliability_paper, clean.reliability_paper);
   }
-  EXPECT_LT(glare.reliability_improved, clean.reliability_improved);
+}
+
+TEST(Vision, ImprovedReliabilityFollowsEdgeGeometry) {
+  // Clean edges of the expected width: the consistency cue is ~1. The same image with a
+  // house width 30 % off the measured one: the cue falls to 0 while eq. 8-10 (which only
+  // sees the floor mask) stays high.
+  CameraModel cam;
+  VisionParams p;
+  VisionPipeline pipe(p, cam);
+  SyntheticAisle a;
+  const cv::Mat img = renderSyntheticAisle(cam, a);
+  const VisionResult good = pipe.process(img);
+  ASSERT_TRUE(good.valid) << good.reason;
+  EXPECT_GT(good.reliability_improved, 0.8);
+  EXPECT_DOUBLE_EQ(good.reliability, good.reliability_improved);  // the default model
+  p.expected_width = a.width / 1.3;
+  pipe.setParams(p);
+  const VisionResult off = pipe.process(img);
+  ASSERT_TRUE(off.valid) << off.reason;
+  EXPECT_LT(off.reliability_improved, 0.05);
+  EXPECT_GT(off.reliability_paper, 0.5);
+  p.reliability_model = VisionReliabilityModel::Paper;
+  pipe.setParams(p);
+  EXPECT_DOUBLE_EQ(pipe.process(img).reliability, off.reliability_paper);
 }
 
 TEST(Vision, RejectsWrongImagesAndParams) {
