@@ -28,8 +28,14 @@ echo "[test] pytest"
   --junitxml="$RESULTS/composite_nav/pytest.xml" >"$BUILD/pytest.log" 2>&1 || true
 tail -n 3 "$BUILD/pytest.log" | sed 's/^/[pytest] /'
 
-/usr/bin/python3 "$ROOT/scripts/test_summary.py" "$RESULTS" \
+# Every .test file must have produced its result (a crashed or skipped rostest is a failure).
+ROSTEST_EXPECT=()
+for t in "$ROOT"/test/rostest/*.test; do
+  ROSTEST_EXPECT+=(--expect "rostest-test_rostest_$(basename "$t" .test).xml")
+done
+
+/usr/bin/python3 "$ROOT/scripts/test_summary.py" "$RESULTS" "${ROSTEST_EXPECT[@]}" \
   --expect gtest-test_vision --expect gtest-test_fusion --expect gtest-test_navigation \
   --expect gtest-test_localizer.xml --expect gtest-test_localizer_mrpt --expect gtest-test_route_io \
   --expect gtest-test_plugin_adapter --expect pytest \
-  --expect-glob 'rostest-*' --logs "$BUILD/run_tests.log" "$BUILD/pytest.log"
+  --logs "$BUILD/run_tests.log" "$BUILD/pytest.log"
