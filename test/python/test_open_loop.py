@@ -1,0 +1,44 @@
+"""Open-loop runs through the C++ bindings (composite_nav.nav.open_loop), a few metres only.
+
+Bounds are measured values (doc/OPEN_LOOP.md, "Short runs") with a margin of about 2-3x.
+"""
+import pytest
+
+_core = pytest.importorskip("composite_nav._core")
+from composite_nav.nav import open_loop  # noqa: E402
+
+LENGTH = 3.0  # m (about 7.5 s of sim time, ~20 s wall on 2 shared cores)
+
+
+@pytest.fixture(scope="module")
+def nominal():
+    return open_loop.run_isolated("nominal", seed=0, length=LENGTH, variants=("improved",))
+
+
+def test_nominal_vision_small_errors(nominal):
+    r = nominal
+    assert r["vision_improved_frames"] > 150
+    assert r["vision_improved_valid_fraction"] >= 0.95
+    assert r["vision_improved_yaw_rmse_deg"] < 0.2    # measured 0.070 (seed 0), 0.075 (seed 1)
+    assert r["vision_improved_lateral_rmse_m"] < 0.005  # measured 0.0017, 0.0018
+    assert r["vision_improved_rel_improved_mean"] > 0.8  # measured 0.947, 0.960
+
+
+def test_nominal_laser_small_errors(nominal):
+    r = nominal
+    assert r["laser_scans"] > 150
+    assert r["laser_tracking_fraction"] >= 0.9  # measured 0.984
+    assert r["laser_yaw_rmse_deg"] < 1.5         # measured 0.69
+    assert r["laser_cross_track_rmse_m"] < 0.05   # measured 0.023
+
+
+def test_strong_light_degrades_vision(nominal):
+    """Sun patches: the vision reliability collapses and its errors grow (measured over 3 m,
+    seeds 0 / 1: R_improved 0.0002 / 0.0003 vs nominal 0.947 / 0.960, R_paper 0.033 / 0.046,
+    yaw RMSE 0.60 / 0.61 deg vs 0.07, lateral 0.011 / 0.0125 m vs 0.0017). It holds by a wide
+    margin at this length, so it is asserted, with a margin, not skipped."""
+    sl = open_loop.run_isolated("strong_light", seed=0, length=LENGTH, variants=("improved",), laser=False)
+    n = nominal
+    assert sl["vision_improved_rel_improved_mean"] < 0.5 * n["vision_improved_rel_improved_mean"]
+    assert sl["vision_improved_rel_paper_mean"] < 0.5 * n["vision_improved_rel_paper_mean"]
+    assert sl["vision_improved_yaw_rmse_deg"] > 2.0 * n["vision_improved_yaw_rmse_deg"]
