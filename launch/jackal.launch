@@ -25,6 +25,9 @@
   <arg name="floor_calibration" default="" doc="YAML from scripts/calibrate_floor (overrides the mounting)"/>
   <arg name="vision_params" default=""/>
   <arg name="localizer_params" default="" doc="optional YAML of localizer parameters"/>
+  <arg name="initial_pose_x" default="" doc="map; empty: wait for initialpose (rviz) or global_localization"/>
+  <arg name="initial_pose_y" default=""/>
+  <arg name="initial_pose_a" default="0.0"/>
   <arg name="fusion_params" default="$(find composite_nav)/config/fusion.yaml"/>
   <!-- What the fusion listens to (a test may insert relays between the nodelets) -->
   <arg name="fusion_observation" default="/composite_nav/aisle_observation"/>
@@ -56,6 +59,9 @@
     <remap from="laser_yaw" to="/composite_nav/laser_yaw"/>
     <param name="map_file" value="$(arg map_file)"/>
     <param name="route_file" value="$(arg route_file)"/>
+    <param if="$(eval initial_pose_x != '')" name="initial_pose_x" value="$(arg initial_pose_x)"/>
+    <param if="$(eval initial_pose_y != '')" name="initial_pose_y" value="$(arg initial_pose_y)"/>
+    <param if="$(eval initial_pose_x != '')" name="initial_pose_a" value="$(arg initial_pose_a)"/>
     <rosparam if="$(eval localizer_params != '')" command="load" file="$(arg localizer_params)"/>
   </node>
 

@@ -20,6 +20,9 @@
   <arg name="fusion_observation" default="/composite_nav/aisle_observation"/>
   <arg name="fusion_laser_yaw" default="/composite_nav/laser_yaw"/>
   <arg name="start_sim" default="true"/>
+  <arg name="initial_pose_x" default="3.0" doc="the scenario's start pose (nominal: right line of aisle 1)"/>
+  <arg name="initial_pose_y" default="5.5333"/>
+  <arg name="initial_pose_a" default="0.0"/>
 
   <include if="$(arg start_sim)" file="$(find composite_nav)/launch/sim_world.launch">
     <arg name="scenario" value="$(arg scenario)"/>
@@ -39,6 +42,9 @@
     <arg name="reliability_model" value="$(arg reliability_model)"/>
     <arg name="cmd_vel" value="$(arg cmd_vel)"/>
     <arg name="fusion_observation" value="$(arg fusion_observation)"/>
+    <arg name="initial_pose_x" value="$(arg initial_pose_x)"/>
+    <arg name="initial_pose_y" value="$(arg initial_pose_y)"/>
+    <arg name="initial_pose_a" value="$(arg initial_pose_a)"/>
     <arg name="fusion_laser_yaw" value="$(arg fusion_laser_yaw)"/>
   </include>
 </launch>
