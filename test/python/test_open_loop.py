@@ -33,12 +33,15 @@ def test_nominal_laser_small_errors(nominal):
 
 
 def test_strong_light_degrades_vision(nominal):
-    """Sun patches: the vision reliability collapses and its errors grow (measured over 3 m,
-    seeds 0 / 1: R_improved 0.0002 / 0.0003 vs nominal 0.947 / 0.960, R_paper 0.033 / 0.046,
-    yaw RMSE 0.60 / 0.61 deg vs 0.07, lateral 0.011 / 0.0125 m vs 0.0017). It holds by a wide
-    margin at this length, so it is asserted, with a margin, not skipped."""
+    """Sun patches: the vision errors grow and eq. 8-10 collapses (measured over 3 m, seeds
+    0 / 1: R_paper 0.033 / 0.046, yaw RMSE 0.60 / 0.61 deg vs 0.07, lateral 0.011 / 0.0125 m
+    vs 0.0017; with the geometric reliability, R_improved 0.93 vs nominal 0.99)."""
     sl = open_loop.run_isolated("strong_light", seed=0, length=LENGTH, variants=("improved",), laser=False)
     n = nominal
-    assert sl["vision_improved_rel_improved_mean"] < 0.5 * n["vision_improved_rel_improved_mean"]
+    # eq. 8-10 collapses (the floor mask is ruined). The geometric reliability (the default
+    # since the reliability study, doc/VISION.md) does not: the paired edges stay right and
+    # the lateral error stays around a centimetre, which is what it is meant to report.
     assert sl["vision_improved_rel_paper_mean"] < 0.5 * n["vision_improved_rel_paper_mean"]
+    assert sl["vision_improved_rel_improved_mean"] > 0.5
+    assert sl["vision_improved_lateral_rmse_m"] < 0.03
     assert sl["vision_improved_yaw_rmse_deg"] > 2.0 * n["vision_improved_yaw_rmse_deg"]
