@@ -8,7 +8,6 @@ the expected navigation line, and the RMSE of the angular deviation (rad).
 from __future__ import annotations
 
 import math
-import os
 import tempfile
 from dataclasses import dataclass, field
 from typing import Callable, Dict, List, Optional
@@ -176,7 +175,6 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             vi.reliability = r.reliability_improved
             vi.reliability_paper = r.reliability_paper
             nav.set_vision(vi)
-            last_vision = r
         for stamp, ranges in s.scans:
             ox, oy, oa = s.odom_pose
             e = loc.update(ox, oy, oa, ranges, las.angle_min, las.angle_increment, las.range_min, las.range_max,
