@@ -1,22 +1,10 @@
 """cfg/*.cfg is the single source of truth for defaults: the C++ Params structs must
 declare the same defaults (the nodelets copy every field from the config; the Python
 tools and the closed loop use the structs directly)."""
-import ast
-import os
-
 import pytest
+from cfg_parse import cfg_defaults
 
 _core = pytest.importorskip("composite_nav._core")
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def cfg_defaults(name):
-    tree = ast.parse(open(os.path.join(ROOT, "cfg", name)).read())
-    out = {}
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add" and len(node.args) >= 5:
-            out[node.args[0].value] = ast.literal_eval(node.args[4])
-    return out
 
 
 def test_vision_cfg_matches_params_struct():

@@ -6,18 +6,9 @@ import os
 import re
 
 import pytest
+from cfg_parse import ROOT, cfg_defaults
 
 _core = pytest.importorskip("composite_nav._core")
-ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-
-
-def cfg_defaults(name):
-    tree = ast.parse(open(os.path.join(ROOT, "cfg", name)).read())
-    out = {}
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add" and len(node.args) >= 5:
-            out[node.args[0].value] = ast.literal_eval(node.args[4])
-    return out
 
 
 def header_defaults():
