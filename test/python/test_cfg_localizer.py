@@ -1,12 +1,11 @@
 """cfg/Localizer.cfg is the source of truth for the localizer tunables: every field must be a
 LocalizerParams member with the same default (the nodelet copies every config field into the
 struct; the Python tools and benches use the struct's defaults directly)."""
-import ast
 import os
 import re
 
 import pytest
-from cfg_parse import ROOT, cfg_defaults
+from cfg_parse import ROOT, cfg_defaults, cfg_entries
 
 _core = pytest.importorskip("composite_nav._core")
 
@@ -61,14 +60,11 @@ def test_cfg_defaults_validate():
 
 def test_cfg_descriptions_are_accepted_by_dynamic_reconfigure():
     """No apostrophes or quotes (the generator rejects them); [reinit] fields say so."""
-    tree = ast.parse(open(os.path.join(ROOT, "cfg", "Localizer.cfg")).read())
     reinit = {"max_particles", "kld_adaptive"}
     seen = set()
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Call) and getattr(node.func, "attr", "") == "add" and len(node.args) >= 5:
-            name, desc = node.args[0].value, node.args[3].value
-            assert "'" not in desc and '"' not in desc, name
-            if name in reinit:
-                assert "changing it re-initialises the filter at the current estimate" in desc, name
-                seen.add(name)
+    for name, desc, _ in cfg_entries("Localizer.cfg"):
+        assert "'" not in desc and '"' not in desc, name
+        if name in reinit:
+            assert "changing it re-initialises the filter at the current estimate" in desc, name
+            seen.add(name)
     assert seen == reinit
