@@ -53,6 +53,7 @@ def main(argv=None):
     from tf2_msgs.msg import TFMessage
 
     from composite_nav.sim import Simulator, load_scenario
+    from composite_nav.sim.camera import camera_info_fields
 
     rospy.init_node("composite_nav_sim", argv=argv)
     scenario = rospy.get_param("~scenario", "nominal")
@@ -132,14 +133,7 @@ def main(argv=None):
             im.step = im.width * 3
             im.data = img.tobytes()
             pub_img.publish(im)
-            ci = CameraInfo()
-            ci.header = im.header
-            ci.height, ci.width = cam.height, cam.width
-            ci.distortion_model = "plumb_bob"
-            ci.D = [0.0] * 5
-            ci.K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1]
-            ci.R = [1, 0, 0, 0, 1, 0, 0, 0, 1]
-            ci.P = [cam.fx, 0, cam.cx, 0, 0, cam.fy, cam.cy, 0, 0, 0, 1, 0]
+            ci = CameraInfo(header=im.header, **camera_info_fields(cam))
             pub_info.publish(ci)
         if st.t >= next_odom - 1e-9:
             next_odom += odom_period

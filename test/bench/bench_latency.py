@@ -104,6 +104,7 @@ def run(a, spawn, stop, started):
     from sensor_msgs.msg import CameraInfo, Image
 
     from composite_nav import _core
+    from composite_nav.sim.camera import camera_info_fields
     from composite_nav.msg import AisleObservation, LaserYaw
 
     rospy.init_node("bench_latency", disable_signals=True)
@@ -201,14 +202,7 @@ def run(a, spawn, stop, started):
                     im.header.frame_id = "camera_color_optical_frame"
                     im.height, im.width, im.encoding, im.step = cam.height, cam.width, "bgr8", cam.width * 3
                     im.data = frames[k_img % len(frames)]
-                    ci = CameraInfo()
-                    ci.header = im.header
-                    ci.height, ci.width = cam.height, cam.width
-                    ci.distortion_model = "plumb_bob"
-                    ci.D = [0.0] * 5
-                    ci.K = [cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1]
-                    ci.R = [1, 0, 0, 0, 1, 0, 0, 0, 1]
-                    ci.P = [cam.fx, 0, cam.cx, 0, 0, cam.fy, cam.cy, 0, 0, 0, 1, 0]
+                    ci = CameraInfo(header=im.header, **camera_info_fields(cam))
                     pub_info.publish(ci)
                     im.header.stamp = rospy.Time.from_sec(time.time())
                     pub_img.publish(im)

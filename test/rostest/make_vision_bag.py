@@ -17,6 +17,7 @@ from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_typestore
 
 from composite_nav import _core
+from composite_nav.sim.camera import camera_info_fields
 
 T0 = 1000.0
 WIDTH = 1.2
@@ -41,15 +42,14 @@ def main() -> int:
         return T["std_msgs/msg/Header"](seq=0, stamp=stamp(t), frame_id=frame)
 
     cam = _core.CameraModel()
-    K = np.array([cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1], dtype=np.float64)
-    P = np.array([cam.fx, 0, cam.cx, 0, 0, cam.fy, cam.cy, 0, 0, 0, 1, 0], dtype=np.float64)
     roi = T["sensor_msgs/msg/RegionOfInterest"](x_offset=0, y_offset=0, height=0, width=0, do_rectify=False)
 
-    def info(t, k=K):
-        return T["sensor_msgs/msg/CameraInfo"](header=header(t, "camera_color_optical_frame"), height=cam.height,
-                                               width=cam.width, distortion_model="plumb_bob",
-                                               D=np.zeros(5), K=k, R=np.eye(3).ravel(), P=P, binning_x=0,
-                                               binning_y=0, roi=roi)
+    def info(t, k=None):
+        f = camera_info_fields(cam, k)
+        arr = {key: np.array(f[key], np.float64) for key in ("D", "K", "R", "P")}
+        return T["sensor_msgs/msg/CameraInfo"](header=header(t, "camera_color_optical_frame"), height=f["height"],
+                                               width=f["width"], distortion_model=f["distortion_model"], **arr,
+                                               binning_x=0, binning_y=0, roi=roi)
 
     def image(t, data, w, h, enc, step):
         return T["sensor_msgs/msg/Image"](header=header(t, "camera_color_optical_frame"), height=h, width=w,

@@ -20,7 +20,7 @@ import numpy as np
 from rosbags.rosbag1 import Writer
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from .camera import A_OPT_FROM_LINK
+from .camera import A_OPT_FROM_LINK, camera_info_fields
 from .scenario import Scenario, load_scenario
 from .simulator import Simulator, open_loop_run
 
@@ -130,11 +130,10 @@ class Msgs:
                            data=np.frombuffer(buf.tobytes(), np.uint8))
 
     def camera_info(self, t, cam, frame=FRAMES["optical"], K=None):
-        Km = np.array([cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1], np.float64) if K is None else K
-        P = np.array([Km[0], Km[1], Km[2], 0, Km[3], Km[4], Km[5], 0, 0, 0, 1, 0], np.float64)
-        return self.Info(header=self.header(t, frame, "info"), height=int(cam.height), width=int(cam.width),
-                         distortion_model="plumb_bob", D=np.zeros(5), K=Km, R=np.eye(3).ravel(), P=P,
-                         binning_x=0, binning_y=0,
+        f = camera_info_fields(cam, K)
+        arr = {k: np.array(f[k], np.float64) for k in ("D", "K", "R", "P")}
+        return self.Info(header=self.header(t, frame, "info"), height=f["height"], width=f["width"],
+                         distortion_model=f["distortion_model"], **arr, binning_x=0, binning_y=0,
                          roi=self.ROI(x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))
 
     def scan(self, t, ranges, las, frame=FRAMES["laser"], increment=None):

@@ -26,6 +26,16 @@ from .params import CameraParams, GlareParams, LightingParams, WaterParams
 from .world import World, cast_2d
 
 
+def camera_info_fields(cam, K=None) -> dict:
+    """sensor_msgs/CameraInfo fields of an undistorted pinhole camera (any object with fx,
+    fy, cx, cy, width, height), as plain lists: shared by the bag writer, the live node and
+    the latency benchmark. K (9 values) overrides the intrinsics (e.g. a corrupt one)."""
+    k = [cam.fx, 0.0, cam.cx, 0.0, cam.fy, cam.cy, 0.0, 0.0, 1.0] if K is None else [float(v) for v in K]
+    return dict(height=int(cam.height), width=int(cam.width), distortion_model="plumb_bob", D=[0.0] * 5, K=k,
+                R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+                P=[k[0], k[1], k[2], 0.0, k[3], k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0])
+
+
 def rot_x(a: float) -> np.ndarray:
     c, s = math.cos(a), math.sin(a)
     return np.array([[1, 0, 0], [0, c, -s], [0, s, c]], np.float64)
