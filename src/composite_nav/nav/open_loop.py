@@ -213,12 +213,15 @@ def run_isolated(name: str, **kw) -> Dict[str, float]:
     return json.loads(p.stdout.strip().splitlines()[-1])
 
 
+def _header(cols: List[str]) -> List[str]:
+    return ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+
+
 def markdown(rows: List[Dict[str, float]]) -> str:
     lines = []
     hdr = ["scenario", "variant", "vision yaw RMSE (deg)", "vision lateral RMSE (m)", "valid", "R_v paper",
            "R_v improved"]
-    lines.append("| " + " | ".join(hdr) + " |")
-    lines.append("|" + "---|" * len(hdr))
+    lines += _header(hdr)
     for r in rows:
         for v in VARIANTS:
             if f"vision_{v}_frames" not in r:
@@ -229,8 +232,7 @@ def markdown(rows: List[Dict[str, float]]) -> str:
     lines.append("")
     hdr = ["scenario", "laser yaw RMSE (deg)", "cross-track RMSE (m)", "tracking", "R_l improved", "R_l paper",
            "scans", "frames", "sim s", "wall s"]
-    lines.append("| " + " | ".join(hdr) + " |")
-    lines.append("|" + "---|" * len(hdr))
+    lines += _header(hdr)
     for r in rows:
         if "laser_scans" not in r:
             continue
