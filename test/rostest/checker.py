@@ -7,6 +7,8 @@ Parameters (private):
                  the navigation lines are derived with ~aisle_width and ~nav_fraction
   ~aisle_width, ~nav_fraction (1/3), ~lookahead (1.5)
   ~duration      sim seconds to observe after the first truth message
+  ~clock_origin  optional absolute sim time (s) that check times count from (default:
+                 the first truth message's stamp)
   ~wall_timeout  wall seconds before giving up (default 120)
   ~checks        list of dicts, each with a `kind`:
     aisle:       {topic, max_yaw_rmse_deg, max_lateral_rmse, min_valid_fraction, min_messages,
@@ -155,7 +157,9 @@ class Checker(unittest.TestCase):
         t_first = None
         while not rospy.is_shutdown() and time.time() - wall0 < wall_timeout:
             if truth.t and t_first is None:
-                t_first = truth.t[0]
+                # ~clock_origin: count from the same instant as other test nodes (e.g.
+                # cut_relay.py), not from whenever the first ground truth arrived.
+                t_first = rospy.get_param("~clock_origin", truth.t[0])
             if t_first is not None:
                 now = truth.t[-1]
                 for s in state:
