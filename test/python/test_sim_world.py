@@ -90,8 +90,33 @@ def test_export_map(tmp_path):
     assert px(10.0, a.y_c) == 254  # aisle free
     assert px(10.0, a.y_min - 0.025) == 0  # right row's aisle face occupied
     assert px(10.0, a.y_max + 0.025) == 0  # left row's aisle face occupied
-    assert px(10.0, a.y_min + 0.025) == 254  # first cell inside the aisle is free
+    # The faces run along cell boundaries: both cells next to a face are occupied, so the
+    # occupied band is centred on the face (a likelihood field measures from cell centres).
+    assert px(10.0, a.y_min + 0.025) == 0 and px(10.0, a.y_max - 0.025) == 0
+    assert px(10.0, a.y_min + 0.075) == 254 and px(10.0, a.y_max - 0.075) == 254
     assert px(18.0, a.y_c) == 254 and px(18.0, a.y_min - 0.5) == 254  # cross aisle
     assert px(0.01, 5.0) == 0 and px(35.99, 5.0) == 0  # end walls
     g = occupancy_grid(w, interior="occupied")
     assert g[int((a.y_min - 0.5) / 0.05), int(10.0 / 0.05)] == 100
+
+
+def test_occupied_band_centred_on_faces():
+    """The centre of the occupied cells of each cage-row face lies on the face: exactly for
+    a face on a cell boundary (the old export put it half a cell, 2.5 cm, behind the face),
+    within half a cell for a face inside a cell (rows moved by a third of a cell)."""
+    import dataclasses
+    w = load_world("default_house")
+    res = 0.05
+    for shift in (0.0, res / 3.0):
+        rows = [dataclasses.replace(r, y_min=r.y_min + shift, y_max=r.y_max + shift) for r in w.rows]
+        g = occupancy_grid(dataclasses.replace(w, rows=rows), res, interior="free")
+        col = g[:, int(10.0 / res)] == 100
+        for r in rows:
+            for face in (r.y_min, r.y_max):
+                i = int(face / res)
+                idx = [k for k in range(i - 2, i + 3) if col[k]]
+                centre = float(np.mean((np.array(idx) + 0.5) * res))
+                if shift == 0.0:
+                    assert centre == pytest.approx(face, abs=1e-9), (face, idx)
+                else:
+                    assert abs(centre - face) < res / 2, (face, idx)

@@ -385,9 +385,14 @@ def world_from_dict(d: dict, source: str = "<dict>") -> World:
 def occupancy_grid(world: World, res: float = 0.05, interior: str = "unknown") -> np.ndarray:
     """map_server-style grid, row 0 = lowest y (flip for the PGM). 0 free, 100 occ, -1 unknown.
 
-    Walls and every face of a cage row are occupied (the first cell layer inside the
-    solid); a row's interior is ``interior`` ('unknown', 'occupied' or 'free'): a laser
-    sees into wire-mesh rows only partly, so a real SLAM map leaves it unknown.
+    Walls and every face of a cage row are occupied: every cell whose centre lies within
+    half a cell of the face (two cells when the face runs along a cell boundary, as all
+    faces of the default house do). A likelihood field measures distances between cell
+    centres, so a face rasterised only into the cell behind it reads res/2 too deep; a
+    SLAM map built from scans of the face spreads its hits over the cells on both sides.
+    That half cell (2.5 cm) used to bias the localizer towards the nearer cage row.
+    A row's interior is ``interior`` ('unknown', 'occupied' or 'free'): a laser sees into
+    wire-mesh rows only partly, so a real SLAM map leaves it unknown.
     """
     nx = int(round(world.length / res))
     ny = int(round(world.width / res))
@@ -398,15 +403,23 @@ def occupancy_grid(world: World, res: float = 0.05, interior: str = "unknown") -
         i1 = int(math.ceil(a1 / res - 1e-6))
         return max(0, i0), min(n, i1)
 
+    def face_cells(a, n):
+        """Indices of the cells whose centre is within res/2 of the coordinate a."""
+        lo = int(math.ceil(a / res - 1.0 - 1e-6))
+        hi = int(math.floor(a / res + 1e-6))
+        return max(0, lo), min(n - 1, hi) + 1
+
+    val = {"unknown": -1, "occupied": 100, "free": 0}[interior]
     for r in world.rows:
         i0, i1 = cells(r.y_min, r.y_max, ny)
         j0, j1 = cells(r.x_min, r.x_max, nx)
-        val = {"unknown": -1, "occupied": 100, "free": 0}[interior]
         g[i0:i1, j0:j1] = val
-        g[i0, j0:j1] = 100
-        g[i1 - 1, j0:j1] = 100
-        g[i0:i1, j0] = 100
-        g[i0:i1, j1 - 1] = 100
+        for y in (r.y_min, r.y_max):
+            a, b = face_cells(y, ny)
+            g[a:b, j0:j1] = 100
+        for x in (r.x_min, r.x_max):
+            a, b = face_cells(x, nx)
+            g[i0:i1, a:b] = 100
     g[0, :] = 100
     g[-1, :] = 100
     g[:, 0] = 100
