@@ -105,6 +105,10 @@ struct NavOutput {
   double yaw_vision = 0, yaw_laser = 0, yaw_fused = 0, lateral_fused = 0;
   double weight_vision = 0, weight_laser = 0;
   bool vision_fresh = false, laser_fresh = false, vision_gated = false, laser_gated = false;
+  /// The laser pose lies outside the current aisle (farther than width/2 from its centre
+  /// line, i.e. inside a cage row): the filter has jumped (often into a similar aisle), so
+  /// the laser is not used on this step, in any mode.
+  bool laser_outside_aisle = false;
   bool fused_valid = false;
   Source dominant = Source::None;
 };

@@ -159,8 +159,19 @@ NavOutput Navigator::step(double now, double dt) {
   const double len = std::hypot(path.x1 - path.x0, path.y1 - path.y0);
   const bool laser_fresh = laser_.valid && laser_.stamp >= 0 && now - laser_.stamp <= P.stale_timeout;
 
+  // A pose inside a cage row is physically impossible: the filter has jumped (a neighbouring
+  // aisle of the same width fits the scan as well). Steering by it would drive the robot
+  // across the rows, so the laser is dropped until its pose is back in the aisle.
+  bool laser_outside = false;
+  if (laser_fresh && leg.kind == RouteLeg::Kind::Aisle && leg.width > 0) {
+    const double dx = leg.x1 - leg.x0, dy = leg.y1 - leg.y0, n = std::hypot(dx, dy);
+    const double ct_centre = (-(laser_.x - leg.x0) * dy + (laser_.y - leg.y0) * dx) / n;
+    laser_outside = std::abs(ct_centre) > 0.5 * leg.width;
+  }
+  out.laser_outside_aisle = laser_outside;
+
   YawSample ls;
-  if (laser_fresh) {
+  if (laser_fresh && !laser_outside) {
     const LaserYawResult lr = laserYaw(laser_.x, laser_.y, laser_.yaw, path, P.lookahead);
     ls.valid = true;
     ls.yaw = lr.yaw;

@@ -84,6 +84,7 @@ void bindControl(py::module_& m) {
       .def_readonly("laser_fresh", &NavOutput::laser_fresh)
       .def_readonly("vision_gated", &NavOutput::vision_gated)
       .def_readonly("laser_gated", &NavOutput::laser_gated)
+      .def_readonly("laser_outside_aisle", &NavOutput::laser_outside_aisle)
       .def_readonly("fused_valid", &NavOutput::fused_valid)
       .def_readonly("dominant", &NavOutput::dominant);
   py::class_<Navigator>(m, "Navigator")

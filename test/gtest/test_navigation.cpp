@@ -193,6 +193,66 @@ TEST(Navigation, GatingRejectsAnOutlierWhenTheOtherSourceAgrees) {
   EXPECT_NEAR(o.yaw_fused, 12.5 * kDeg, 0.5 * kDeg);
 }
 
+TEST(Navigation, LaserPoseInsideACageRowIsNotUsed) {
+  // The filter jumps 2.7 m sideways (the neighbouring aisle of the same width): that pose
+  // lies outside this aisle, so the laser must not steer. Fusion continues on the vision;
+  // laser_only stops; a pose back in the aisle is used again.
+  for (FusionMode mode : {FusionMode::Fusion, FusionMode::LaserOnly}) {
+    NavigationParams p;
+    p.mode = mode;
+    Navigator nav(p, {aisle(40)});
+    Robot r;
+    r.y = 0.2;  // on the left line (width 1.2, nav_fraction 1/3)
+    const double dt = 0.05;
+    double t = 0;
+    NavOutput o;
+    for (int i = 0; i < 40; ++i, t += dt) {
+      feed(nav, r, t);
+      o = nav.step(t, dt);
+      r.move(o.v, o.w, dt);
+    }
+    EXPECT_FALSE(o.laser_outside_aisle);
+    for (int i = 0; i < 60; ++i, t += dt) {
+      feed(nav, r, t);
+      LaserInput jumped;
+      jumped.valid = true;
+      jumped.stamp = t;
+      jumped.x = r.x;
+      jumped.y = r.y - 2.7;
+      jumped.yaw = r.yaw;
+      jumped.reliability = jumped.reliability_paper = 0.9;
+      nav.setLaser(jumped);
+      o = nav.step(t, dt);
+      r.move(o.v, o.w, dt);
+      ASSERT_TRUE(o.laser_outside_aisle);
+      EXPECT_FALSE(o.laser_fresh);
+      EXPECT_EQ(o.weight_laser, 0.0);
+    }
+    // The robot itself never left its line (the jumped pose would have turned it hard).
+    EXPECT_NEAR(r.y, 0.2, 0.02);
+    if (mode == FusionMode::Fusion) {
+      EXPECT_EQ(o.phase, NavPhase::Following);
+      EXPECT_EQ(o.dominant, Source::Vision);
+    } else {
+      EXPECT_EQ(o.v, 0.0);
+      EXPECT_EQ(o.phase, NavPhase::Stopping);
+    }
+    // Just inside the aisle (0.55 m from its centre line) counts as inside.
+    LaserInput edge;
+    edge.valid = true;
+    edge.stamp = t;
+    edge.x = r.x;
+    edge.y = 0.55;
+    edge.yaw = r.yaw;
+    edge.reliability = edge.reliability_paper = 0.9;
+    nav.setLaser(edge);
+    o = nav.step(t, dt);
+    EXPECT_FALSE(o.laser_outside_aisle);
+    // (In fusion mode the gate may still reject it against the vision; alone it is used.)
+    if (mode == FusionMode::LaserOnly) EXPECT_TRUE(o.laser_fresh);
+  }
+}
+
 TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   NavigationParams p;
   RouteLeg a1 = aisle(8);

@@ -129,3 +129,26 @@ def test_water_removes_scan_support():
     print("map inlier fraction at the true pose: nominal %.3f waterlogged %.3f" % (nom, wet))
     assert nom > 0.8
     assert wet < nom - 0.08
+
+
+def test_robot_stops_at_a_cage_row_instead_of_driving_through():
+    """A robot commanded straight into the right cage row stops with its footprint outside
+    the row (the sim used to let a lost robot drive through rows); one driving along the
+    aisle never collides."""
+    sim = Simulator(load_scenario("nominal"), seed=0, render=False)
+    leg = sim.route[0]
+    a = sim.world.aisles[1]
+    r = sim.scenario.robot.footprint_radius
+    s = sim.reset((6.0, leg.line_y, 0.0))
+    for _ in range(300):
+        s = sim.step(0.4, 0.0, 0.01)
+    assert s.collisions == 0 and s.gt_pose[0] > 6.9
+    s = sim.reset((6.0, a.y_c, -math.pi / 2))  # facing the row at y_min
+    ys = []
+    for _ in range(400):
+        s = sim.step(0.5, 0.0, 0.01)
+        ys.append(s.gt_pose[1])
+    assert s.collisions > 0
+    assert min(ys) >= a.y_min + r - 1e-9
+    assert min(ys) < a.y_min + r + 0.01  # it got right up to the row, then stayed
+    assert abs(s.gt_twist[0]) < 1e-9

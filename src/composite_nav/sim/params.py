@@ -61,9 +61,11 @@ class RobotParams(_Group):
     max_acc: float = 1.5  # m/s^2
     max_w_acc: float = 4.0  # rad/s^2
     wet_yaw_disturbance: float = 0.0  # rad/s (1 sigma, slow random walk) of real yaw rate on water
+    footprint_radius: float = 0.22  # m, collision circle (Jackal 0.43 m wide; 0 = no collisions)
 
     def validate(self, where):
         super().validate(where)
+        _check(self.footprint_radius >= 0, where, "footprint_radius must be >= 0")
         for n in ("max_v", "max_w", "max_acc", "max_w_acc"):
             _check(getattr(self, n) > 0, where, "%s must be > 0" % n)
         _check(self.wet_yaw_disturbance >= 0, where, "wet_yaw_disturbance must be >= 0")

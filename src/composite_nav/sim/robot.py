@@ -46,6 +46,11 @@ class DiffDrive:
         self.pose = (float(pose[0]), float(pose[1]), wrap(float(pose[2])))
         self.v = self.w = self.wet_dist = 0.0
 
+    def stop(self, pose) -> None:
+        """Bumper hit: back to ``pose`` (the last free one), at rest."""
+        self.pose = (float(pose[0]), float(pose[1]), wrap(float(pose[2])))
+        self.v = self.w = 0.0
+
     def step(self, v_cmd: float, w_cmd: float, dt: float, wet: bool) -> Tuple[float, float]:
         p = self.p
         vc = min(max(float(v_cmd), -p.max_v), p.max_v)

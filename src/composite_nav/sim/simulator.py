@@ -41,6 +41,7 @@ class SimStep:
     scans: List[Tuple[float, np.ndarray]] = field(default_factory=list)
     scan_flags: Optional[np.ndarray] = None  # per beam of ``scan``: 0 ok, 1 mesh pass, 2 dropout, 3 phantom
     wet: bool = False  # robot on standing water at the end of the step
+    collisions: int = 0  # substeps so far in which the footprint would have entered a cage row or wall
 
 
 def _interp_pose(a, b, f):
@@ -58,6 +59,7 @@ class Simulator:
         r_robot, r_odom, r_imu, r_laser, r_cam, r_traj = [np.random.default_rng(s) for s in ss.spawn(6)]
         self.traj_rng = r_traj
         self.robot = DiffDrive(scenario.robot, r_robot)
+        self.collisions = 0
         self.odometry = Odometry(scenario.odom, r_odom)
         self.imu = Imu(scenario.imu, r_imu)
         self.laser_sim = LaserSim(self.world, scenario.laser, scenario.water, r_laser)
@@ -107,6 +109,7 @@ class Simulator:
         self._k_scan = 1
         self._last_frame_t = None
         self._w_true = 0.0
+        self.collisions = 0
         return self._snapshot()
 
     def render_camera(self, pose, dt: Optional[float] = None) -> np.ndarray:
@@ -123,10 +126,26 @@ class Simulator:
         m = self.laser
         return np.where((r < m.range_min) | (r > m.range_max), np.inf, r).astype(np.float32)
 
+    def collides(self, pose) -> bool:
+        """Does the robot's footprint circle at ``pose`` overlap a cage row or leave the house?"""
+        r = self.scenario.robot.footprint_radius
+        if r <= 0:
+            return False
+        x, y = float(pose[0]), float(pose[1])
+        w = self.world
+        if x < r or y < r or x > w.length - r or y > w.width - r:
+            return True
+        for row in w.rows:
+            dx = max(row.x_min - x, 0.0, x - row.x_max)
+            dy = max(row.y_min - y, 0.0, y - row.y_max)
+            if dx * dx + dy * dy < r * r:
+                return True
+        return False
+
     def _snapshot(self) -> SimStep:
         return SimStep(self.t, self.robot.pose, self.odometry.pose, self.odometry.twist,
                        gt_twist=(self.robot.v, self._w_true),
-                       wet=self.is_wet(self.robot.pose[0], self.robot.pose[1]))
+                       wet=self.is_wet(self.robot.pose[0], self.robot.pose[1]), collisions=self.collisions)
 
     def step(self, v_cmd: float, w_cmd: float, dt: float) -> SimStep:
         if not (dt > 0 and math.isfinite(dt)):
@@ -143,6 +162,12 @@ class Simulator:
             t0 = self.t
             wet = self.is_wet(p0[0], p0[1])
             v, w = self.robot.step(v_cmd, w_cmd, h, wet)
+            if self.collides(self.robot.pose) and not self.collides(p0):
+                # The sim used to let a lost robot drive through the cage rows; now it stops
+                # at the row like a real one would (bumper), and the run can count it.
+                self.robot.stop(p0)
+                v = w = 0.0
+                self.collisions += 1
             self._w_true = w
             self.odometry.step(v, w, h, wet)
             t1 = t0 + h
