@@ -28,11 +28,13 @@ class RunConfig:
     mode: str = "fusion"
     seed: int = 0
     length: Optional[float] = None   # m: truncate the route's first leg (tests)
-    variant: str = "improved"        # "improved" or "paper" (eq. 13 on the paper's reliabilities, no gating/smoothing)
+    variant: str = "improved"        # "improved" or "paper" (paper's edge rule, eq. 7 vision yaw, eq. 13 on the
+                                     # paper's reliabilities, no gating/smoothing)
     camera_rate: Optional[float] = None  # Hz override of the scenario's camera rate
     control_rate: float = 20.0
     sim_dt: float = 0.01
     max_time: float = 200.0          # s of simulated time before giving up
+    stuck_time: float = 20.0         # s without moving 1 cm (stopped, or pushing against a cage row) before giving up
     nav_overrides: Dict[str, float] = field(default_factory=dict)
     sim_overrides: Dict[str, float] = field(default_factory=dict)  # e.g. {"glare.intensity": 20}
 
@@ -69,9 +71,12 @@ def nav_params(mode: str, variant: str, overrides: Optional[Dict[str, float]] = 
 
 
 def vision_params(variant: str, leg) -> "_core.VisionParams":
-    """The paper's variant uses its edge rule (extreme slopes only); ours pairs edges."""
+    """The paper's variant uses its edge rule (extreme slopes only) and its eq. 7 yaw (the
+    heading error against the navigation line's direction); ours pairs edges and steers
+    towards a look-ahead point on the line (same quantity as the laser's eq. 5)."""
     p = _core.VisionParams()
     p.edge_pairing = variant != "paper"
+    p.yaw_mode = _core.YawMode.Line if variant == "paper" else _core.YawMode.LookAhead
     p.expected_width = leg.aisle_width
     p.nav_line = _core.NavLine.Left if leg.line == "left" else _core.NavLine.Right
     p.validate()
@@ -161,6 +166,7 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     t = 0.0
     route_len = sum(math.hypot(l.x1 - l.x0, l.y1 - l.y0) for l in nav_legs)
     max_time = min(cfg.max_time, 2.0 * route_len / nav.params.max_vel_x + 20.0)
+    anchor = (0.0, s.gt_pose)  # (time, pose) of the last move of more than 1 cm
     while t < max_time and not nav.done:
         s = sim.step(v, w, cfg.sim_dt)
         t = s.t
@@ -170,7 +176,8 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             vi.valid = r.valid
             vi.stamp = stamp
             if r.valid:
-                vi.yaw = list(r.yaw_lookaheads)
+                # eq. 7 is computed for the configured line only (vision_params sets it to the leg's)
+                vi.yaw = list(r.yaw_lookaheads) if cfg.variant != "paper" else [r.yaw, r.yaw]
                 vi.lateral = list(r.lateral_offsets)
             vi.reliability = r.reliability_improved
             vi.reliability_paper = r.reliability_paper
@@ -198,6 +205,10 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             nav.set_yaw_rate(s.odom_twist[1])
             o = nav.step(t, ctrl_dt)
             v, w = o.v, o.w
+            if math.hypot(s.gt_pose[0] - anchor[1][0], s.gt_pose[1] - anchor[1][1]) > 0.01:
+                anchor = (t, s.gt_pose)
+            elif t - anchor[0] > cfg.stuck_time:
+                break  # stopped for good (a source that never comes back) or stuck at a row
             rows.append((t, *s.gt_pose, o.v, o.w, o.yaw_vision, o.yaw_laser, o.yaw_fused, o.weight_vision,
                          o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
                          float(o.laser_gated), float(o.leg)))
@@ -225,5 +236,6 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
         sel |= on & (along >= 1.0) & (along <= metrics.line_length(ln) - nav.params.aisle_end_zone)
     m = {"rmse_m": metrics.rmse(lat[sel]), "mae_m": metrics.mae(lat[sel]), "mdev_m": metrics.mdev(lat[sel]),
          "ang_rmse_rad": metrics.rmse(ang[sel]), "samples": int(sel.sum()), "duration_s": float(a[-1, 0]),
-         "stopped_fraction": float(np.mean(np.abs(a[sel, 4]) < 0.02)) if sel.any() else float("nan")}
+         "stopped_fraction": float(np.mean(np.abs(a[sel, 4]) < 0.02)) if sel.any() else float("nan"),
+         "collisions": int(s.collisions)}
     return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, bool(nav.done))

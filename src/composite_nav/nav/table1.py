@@ -1,6 +1,7 @@
 """Reproduces the paper's Table I in closed loop: strong_light and waterlogged, each in
-fusion / vision_only / laser_only (package defaults, the "improved" variant) plus the
-paper's own fusion variant, side by side with the paper's figures. Writes
+fusion / vision_only / laser_only, both with the package defaults (the "improved" variant)
+and with the paper's own pipeline (edge rule, eq. 7 vision yaw, eq. 8-12 reliabilities,
+plain eq. 13), side by side with the paper's figures; then checks the issue's targets. Writes
 results/table1.csv (scenario,mode,rmse_m,mae_m,mdev_m,ang_rmse_rad), results/table1.md
 and paper-style plots (trajectory vs the expected line; distance and angular deviation
 along the aisle, the modes overlaid).
@@ -25,9 +26,9 @@ PAPER = {  # Table I: RMSE, MAE, MDev (m)
     ("waterlogged", "fusion"): (0.0454, 0.0425, 0.0679),
     ("waterlogged", "laser_only"): (0.1983, 0.1742, 0.3250),
 }
-RUNS: List[Tuple[str, str, str]] = [(s, m, "improved") for s in ("strong_light", "waterlogged")
-                                    for m in ("fusion", "vision_only", "laser_only")]
-RUNS += [("strong_light", "fusion", "paper"), ("waterlogged", "fusion", "paper")]
+MODES = ("fusion", "vision_only", "laser_only")
+RUNS: List[Tuple[str, str, str]] = [(s, m, v) for v in ("improved", "paper") for s in ("strong_light", "waterlogged")
+                                    for m in MODES]
 
 
 def _one(job):
@@ -46,11 +47,34 @@ def format_table(rows: List[Dict]) -> str:
     out = ["| scenario | mode | RMSE m | MAE m | MDev m | ang RMSE rad | paper RMSE | paper MAE | paper MDev |",
            "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        p = PAPER.get((r["scenario"], r["mode"])) if r["variant"] == "improved" else None
+        p = PAPER.get((r["scenario"], r["mode"]))
         ps = [f"{v:.4f}" for v in p] if p else ["", "", ""]
         out.append(f"| {r['scenario']} | {label(r['mode'], r['variant'])} | {r['rmse_m']:.4f} | {r['mae_m']:.4f} | "
                    f"{r['mdev_m']:.4f} | {r['ang_rmse_rad']:.4f} | " + " | ".join(ps) + " |")
     return "\n".join(out)
+
+
+def check_targets(rows: List[Dict]) -> List[str]:
+    """The issue's targets for the package defaults: fused RMSE at most the paper's fused
+    figure, and at most the better single sensor, per scenario. One line each."""
+    out = []
+    by = {(r["scenario"], r["mode"]): r for r in rows if r["variant"] == "improved"}
+    for sc in sorted({k[0] for k in by}):
+        f = by.get((sc, "fusion"))
+        if f is None:
+            continue
+        fr = f["rmse_m"] if f["finished"] else float("nan")
+        singles = [by[(sc, m)]["rmse_m"] for m in ("vision_only", "laser_only")
+                   if (sc, m) in by and by[(sc, m)]["finished"] and np.isfinite(by[(sc, m)]["rmse_m"])]
+        if (sc, "fusion") in PAPER:
+            ref = PAPER[(sc, "fusion")][0]
+            out.append(f"target {sc}: fused RMSE {fr:.4f} <= paper fused {ref:.4f}: "
+                       f"{'met' if fr <= ref else 'NOT met'}")
+        if singles:
+            best = min(singles)
+            out.append(f"target {sc}: fused RMSE {fr:.4f} <= better single sensor {best:.4f}: "
+                       f"{'met' if fr <= best else 'NOT met'}")
+    return out
 
 
 def plot(results, out_dir: str) -> List[str]:
@@ -98,7 +122,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     os.makedirs(args.out, exist_ok=True)
     runs = RUNS
     if args.scenarios:
-        runs = [(s, m, "improved") for s in args.scenarios.split(",") for m in ("fusion", "vision_only", "laser_only")]
+        runs = [(s, m, "improved") for s in args.scenarios.split(",") for m in MODES]
     jobs = [(s, m, v, args.seed, args.length) for s, m, v in runs]
     from tqdm import tqdm
     results = []
@@ -123,9 +147,12 @@ def main(argv: Optional[List[str]] = None) -> int:
             w.writerow([r["scenario"], mode] + [f"{r[k]:.6f}" for k in ("rmse_m", "mae_m", "mdev_m", "ang_rmse_rad")])
     os.replace(csv_path + ".tmp", csv_path)
     table = format_table(rows)
+    targets = check_targets(rows)
     with open(os.path.join(args.out, "table1.md"), "w") as f:
-        f.write(table + "\n")
+        f.write(table + "\n\n" + "\n".join("- " + t for t in targets) + "\n")
     print(table)
+    for t in targets:
+        print(t)
     for r in rows:
         if not r["finished"] or r["stopped_fraction"] > 0.05:
             print(f"note: {r['scenario']}/{label(r['mode'], r['variant'])}: finished={r['finished']}, "
