@@ -213,7 +213,10 @@ NavOutput Navigator::step(double now, double dt) {
   }
 
   YawSample vs;
-  const bool in_aisle = leg.kind == RouteLeg::Kind::Aisle && last_along_ >= 0;
+  // The vision is used on an aisle leg from a look-ahead before its start on: a robot
+  // standing at the start whose first laser pose lands a centimetre behind it must still
+  // see (with `>= 0` a vision_only robot waited there forever, depending on the seed).
+  const bool in_aisle = leg.kind == RouteLeg::Kind::Aisle && last_along_ >= -P.lookahead;
   if (in_aisle && vision_.valid) {
     const int k = static_cast<int>(leg.line);
     vs.valid = true;

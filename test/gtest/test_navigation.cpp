@@ -253,6 +253,34 @@ TEST(Navigation, LaserPoseInsideACageRowIsNotUsed) {
   }
 }
 
+TEST(Navigation, VisionOnlyStartsWhenTheLaserPutsItJustBeforeTheLeg) {
+  // The first laser pose lands 1 cm behind the leg start (filter noise): a vision_only
+  // robot standing there must still start on its vision.
+  NavigationParams p;
+  p.mode = FusionMode::VisionOnly;
+  Navigator nav(p, {aisle(40)});
+  Robot r;
+  r.y = 0.2;
+  const double dt = 0.05;
+  double t = 0;
+  NavOutput o;
+  for (int i = 0; i < 40; ++i, t += dt) {
+    feed(nav, r, t, true, false);
+    LaserInput l;
+    l.valid = true;
+    l.stamp = t;
+    l.x = r.x - 0.01;
+    l.y = r.y;
+    l.yaw = r.yaw;
+    l.reliability = l.reliability_paper = 0.9;
+    nav.setLaser(l);
+    o = nav.step(t, dt);
+    r.move(o.v, o.w, dt);
+  }
+  EXPECT_EQ(o.phase, NavPhase::Following) << o.reason;
+  EXPECT_GT(r.x, 0.3);
+}
+
 TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   NavigationParams p;
   RouteLeg a1 = aisle(8);
