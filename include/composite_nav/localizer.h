@@ -28,7 +28,10 @@
  * last filter estimate carried forward by odometry (the map -> odom correction is constant).
  *
  * Thread safety: not re-entrant; callers serialise all calls (the nodelet uses a mutex).
- * The MRPT random generator is global: init*() reseed it when LocalizerParams::seed != 0.
+ * Random numbers: every draw (initialisation, motion samples, KLD / resampling, recovery
+ * injections) comes from a generator owned by the instance, never from MRPT's global one;
+ * init*() reseed it when LocalizerParams::seed != 0, so the same seed and input give the
+ * same numbers in any process, whatever other Localizers or MRPT code draw in between.
  */
 #pragma once
 
@@ -99,7 +102,7 @@ struct LocalizerParams {
   double r_max = 0.30;       ///< m, at or above which R = 0
   double match_min = 0.3;    ///< match score at or below which R = 0
   double match_good = 0.7;   ///< match score at or above which the match factor is 1
-  unsigned seed = 0;         ///< 0: do not reseed MRPT's global random generator
+  unsigned seed = 0;         ///< != 0: init*() reseed the instance's generator; 0: nondeterministic (std::random_device)
 
   /** Throws std::invalid_argument naming the first bad field. */
   void validate() const;

@@ -2,24 +2,25 @@
 #include "composite_nav/localizer.h"
 
 #include <mrpt/bayes/CParticleFilter.h>
+#include <mrpt/core/round.h>
 #include <mrpt/maps/COccupancyGridMap2D.h>
 #include <mrpt/math/CMatrixFixed.h>
-#include <mrpt/obs/CActionCollection.h>
-#include <mrpt/obs/CActionRobotMovement2D.h>
-#include <mrpt/obs/CObservation2DRangeScan.h>
+#include <mrpt/math/distributions.h>
 #include <mrpt/obs/CSensoryFrame.h>
 #include <mrpt/poses/CPose2D.h>
 #include <mrpt/poses/CPose3D.h>
-#include <mrpt/poses/CPosePDFGaussian.h>
-#include <mrpt/random/RandomGenerators.h>
 #include <mrpt/slam/CMonteCarloLocalization2D.h>
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
+#include <set>
 #include <stdexcept>
 
 #include "composite_nav/angles.h"
@@ -121,6 +122,51 @@ mrpt::math::CMatrixDouble33 odometryCovariance(const Pose2& d, const LocalizerPa
     for (int c = 0; c < 3; ++c) out(r, c) = C(r, c) + (r == c ? (r < 2 ? floor_xy : floor_a) : 0.0);
   return out;
 }
+
+// The Localizer's own random numbers. MRPT's particle filter (CParticleFilter::executeOn,
+// CPoseRandomSampler, CParticleFilterCapable::fastDrawSample / computeResampling) draws
+// from mrpt::random::getRandomGenerator(), one generator per process whose cached second
+// Gaussian survives randomize(): two Localizers (or one re-seeded) would share, and depend
+// on, everything else that draws from it. Every draw of a Localizer comes from here.
+struct RandomSource {
+  std::mt19937 eng{std::random_device{}()};  // seed 0 (LocalizerParams) keeps this
+  std::normal_distribution<double> gauss{0.0, 1.0};
+  void seed(uint32_t s) {
+    eng.seed(s);
+    gauss.reset();  // drop a cached second sample
+  }
+  double normal() { return gauss(eng); }
+  double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(eng); }
+};
+
+// CPoseRandomSampler for a CPosePDFGaussian (MRPT 2.5 CPoseRandomSampler.cpp), drawing from
+// a RandomSource: mean + V sqrt(D) n, n ~ N(0, I_3), cov = V D V^T, phi wrapped.
+class GaussianPoseSampler {
+ public:
+  void set(const Pose2& mean, const mrpt::math::CMatrixDouble33& cov) {
+    mean_ = mean;
+    std::vector<double> ev;
+    cov.eig_symmetric(Z_, ev);
+    for (int c = 0; c < 3; ++c) {
+      const double s = std::sqrt(ev[c]);
+      for (int r = 0; r < 3; ++r) Z_(r, c) *= s;
+    }
+  }
+  mrpt::poses::CPose3D draw(RandomSource& rng) const {
+    double v[3] = {0.0, 0.0, 0.0};
+    for (int i = 0; i < 3; ++i) {
+      const double n = rng.normal();
+      for (int d = 0; d < 3; ++d) v[d] += Z_(d, i) * n;
+    }
+    mrpt::poses::CPose2D p(mean_.x + v[0], mean_.y + v[1], mean_.yaw + v[2]);
+    p.normalizePhi();
+    return mrpt::poses::CPose3D(p.x(), p.y(), 0.0, p.phi(), 0.0, 0.0);
+  }
+
+ private:
+  Pose2 mean_;
+  mrpt::math::CMatrixDouble33 Z_;
+};
 }  // namespace
 
 // ----------------------------------------------------------------------------- filter
@@ -168,25 +214,163 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
     return ll;
   }
 
-  double PF_SLAM_computeObservationLikelihoodForParticle(
-      const mrpt::bayes::CParticleFilter::TParticleFilterOptions& /*opts*/, const size_t i,
-      const mrpt::obs::CSensoryFrame& /*sf*/, const mrpt::poses::CPose3D& x) const override {
-    const double ll = logLik(x.x(), x.y(), x.yaw());
+  // Scan log-likelihood of particle i at (px, py, yaw); accumulates the recovery averages.
+  double weigh(size_t i, double px, double py, double yaw) const {
+    const double ll = logLik(px, py, yaw);
     const double w = std::exp(m_particles[i].log_w);  // previous weight (normalised: max 1)
     acc_wl += w * std::exp(ll / static_cast<double>(std::max<size_t>(1, nb)));
     acc_w += w;
     return ll;
   }
+
+  double PF_SLAM_computeObservationLikelihoodForParticle(
+      const mrpt::bayes::CParticleFilter::TParticleFilterOptions& /*opts*/, const size_t i,
+      const mrpt::obs::CSensoryFrame& /*sf*/, const mrpt::poses::CPose3D& x) const override {
+    return weigh(i, x.x(), x.y(), x.yaw());
+  }
+
+  // One filter update: what mrpt::bayes::CParticleFilter::executeOn() does for
+  // pfStandardProposal with prMultinomial resampling (MRPT 2.5: CParticleFilter.cpp,
+  // PF_implementations.h PF_SLAM_implementation_pfStandardProposal,
+  // CParticleFilterCapable.cpp prepareFastDrawSample / fastDrawSample / computeResampling,
+  // CPoseRandomSampler.cpp), step for step, except that every random number comes from
+  // `rng` instead of MRPT's process-global generator (none of those MRPT functions takes a
+  // generator). `motion`: the odometry increment's Gaussian (mean in the previous robot
+  // frame); null: weight only. Returns the ESS before resampling.
+  double step(const GaussianPoseSampler* motion, const mrpt::bayes::CParticleFilter::TParticleFilterOptions& o,
+              RandomSource& rng) {
+    if (o.PF_algorithm != mrpt::bayes::CParticleFilter::pfStandardProposal ||
+        o.resamplingMethod != mrpt::bayes::CParticleFilter::prMultinomial)
+      throw std::logic_error("Localizer::Filter::step implements pfStandardProposal + prMultinomial only");
+    if (m_particles.empty()) throw std::logic_error("Localizer::Filter::step: no particles");
+    // 1) Prediction: draw each particle's increment from the motion model.
+    if (motion) {
+      if (!o.adaptiveSampleSize) {
+        for (auto& part : m_particles) {
+          const mrpt::poses::CPose3D incr = motion->draw(rng);
+          const mrpt::poses::CPose3D fin = mrpt::poses::CPose3D(mrpt::math::TPose3D(part.d)) + incr;
+          part.d = mrpt::math::TPose2D(fin.asTPose());
+        }
+      } else {
+        predictKld(*motion, rng);
+      }
+    }
+    // 2) Update: weight by the scan likelihood (tempered by powFactor).
+    for (size_t i = 0; i < m_particles.size(); ++i) {
+      const auto& d = m_particles[i].d;
+      const double ll = weigh(i, d.x, d.y, d.phi);
+      if (!std::isfinite(ll)) throw std::runtime_error("non-finite scan log-likelihood");
+      m_particles[i].log_w += ll * o.powFactor;
+    }
+    // 3) Normalise, 4) resample (fixed sample size only: KLD resamples in the prediction).
+    normalizeWeights();
+    const double ess = ESS();
+    if (!o.adaptiveSampleSize && ess < o.BETA) resampleMultinomial(rng);
+    return ess;
+  }
+
+ private:
+  // Dieter Fox's KLD sampling as PF_SLAM_implementation_pfStandardProposal does it: draw
+  // parents by weight (MRPT's 20-bin lookup table of fastDrawSample), move each by a motion
+  // sample, grow the set until it covers the occupied (x, y, phi) bins to KLD_epsilon.
+  void predictKld(const GaussianPoseSampler& motion, RandomSource& rng) {
+    const auto& k = options.KLD_params;
+    const size_t M = m_particles.size();
+    // prepareFastDrawSample (adaptive case), default evaluator = the log weight.
+    constexpr size_t kBins = 20;
+    std::vector<double> pdf(M);
+    double max_lw = -std::numeric_limits<double>::infinity();
+    for (const auto& p : m_particles) max_lw = std::max(max_lw, p.log_w);
+    double sum = 0.0;
+    for (size_t i = 0; i < M; ++i) sum += pdf[i] = std::exp(m_particles[i].log_w - max_lw);
+    if (!(sum > 0.0) || !std::isfinite(sum)) throw std::runtime_error("particle weights sum to zero or non-finite");
+    for (auto& v : pdf) v /= sum;
+    std::array<double, kBins + 1> thr{};
+    std::array<size_t, kBins> thr_idx{};
+    for (size_t j = 0; j < kBins; ++j) thr[j] = static_cast<double>(j) / static_cast<double>(kBins);
+    thr[kBins] = 1.0;
+    {
+      double cdf = 0.0;
+      size_t j = 0;
+      for (size_t i = 0; i < M && j < kBins; ++i) {
+        double next = cdf + pdf[i];
+        if (i == M - 1 || next > 1.0) next = 1.0;
+        while (j < kBins && thr[j] < next) thr_idx[j++] = i;
+        cdf = next;
+      }
+    }
+    auto drawParent = [&]() {
+      const double u = rng.uniform(0.0, 0.999999);
+      const size_t j = static_cast<size_t>(std::floor(u * (static_cast<double>(kBins) - 0.05)));
+      double cdf = thr[j];
+      size_t i = thr_idx[j];
+      while (i + 1 < M && u > cdf + pdf[i]) cdf += pdf[i++];
+      return i;
+    };
+
+    const double delta_1 = 1.0 - k.KLD_delta;
+    const double epsilon_1 = 0.5 / k.KLD_epsilon;
+    const size_t min_n = k.KLD_minSampleSize, max_n = k.KLD_maxSampleSize;
+    size_t Nx = min_n;
+    std::set<std::array<int, 3>> bins;
+    std::vector<mrpt::math::TPose2D> out;
+    do {
+      const mrpt::poses::CPose3D incr = motion.draw(rng);
+      const size_t parent = drawParent();
+      const mrpt::math::TPose3D np =
+          (mrpt::poses::CPose3D(mrpt::math::TPose3D(m_particles[parent].d)) + incr).asTPose();
+      out.emplace_back(np);
+      const std::array<int, 3> bin{mrpt::round(np.x / k.KLD_binSize_XY), mrpt::round(np.y / k.KLD_binSize_XY),
+                                   mrpt::round(np.yaw / k.KLD_binSize_PHI)};
+      if (bins.insert(bin).second && bins.size() > 1)
+        Nx = static_cast<size_t>(mrpt::round(epsilon_1 * mrpt::math::chi2inv(delta_1, bins.size() - 1)));
+    } while (out.size() < std::max(Nx, min_n) && out.size() < max_n);
+    m_particles.resize(out.size());
+    for (size_t i = 0; i < out.size(); ++i) {
+      m_particles[i].d = out[i];
+      m_particles[i].log_w = 0.0;
+    }
+  }
+
+  // CParticleFilterCapable::performResampling with computeResampling(prMultinomial): sorted
+  // uniforms against the weights' CDF, then performSubstitution. Weights as MRPT leaves them:
+  // executeOn() calls performResampling(options) with out_particle_count = 0, and its final
+  // "equal weights" loop runs to that 0 (computeResampling only changed its own copy), so
+  // each copy keeps its parent's log-weight (checked on MRPT 2.5.8). Kept as it was.
+  void resampleMultinomial(RandomSource& rng) {
+    const size_t M = m_particles.size();
+    double max_lw = -std::numeric_limits<double>::infinity();
+    for (const auto& p : m_particles) max_lw = std::max(max_lw, p.log_w);
+    std::vector<double> Q(M);
+    double sum = 0.0;
+    for (size_t i = 0; i < M; ++i) sum += Q[i] = std::exp(m_particles[i].log_w - max_lw);
+    if (!(sum > 0.0)) throw std::runtime_error("particle weights sum to zero");
+    double acc = 0.0;
+    for (size_t i = 0; i < M; ++i) Q[i] = acc += Q[i] * (1.0 / sum);
+    Q[M - 1] = 1.1;
+    std::vector<double> T(M);
+    for (auto& t : T) t = rng.uniform(0.0, 0.999999);
+    T.push_back(1.0);
+    std::sort(T.begin(), T.end());
+    std::vector<size_t> idx(M);
+    for (size_t i = 0, j = 0; i < M;) {
+      if (T[i] < Q[j])
+        idx[i++] = j;
+      else
+        j = std::min(j + 1, M - 1);
+    }
+    performSubstitution(idx);
+  }
 };
 
 struct Localizer::PfImpl {
-  mrpt::bayes::CParticleFilter pf;
+  mrpt::bayes::CParticleFilter::TParticleFilterOptions pf;  // the options Filter::step() reads
   std::vector<float> table;
   double table_range_max = -1.0;
   LocalizerParams table_params;
   bool table_valid = false;
   std::vector<int> free_cells;  // indices of free cells (for uniform sampling)
-  std::mt19937 rng{12345};
+  RandomSource rng;  // every random draw of this Localizer (see RandomSource)
 };
 
 Localizer::Localizer(const LocalizerParams& params) : impl_(std::make_unique<PfImpl>()) {
@@ -236,10 +420,8 @@ void Localizer::setMap(const OccupancyGridData& grid) {
 }
 
 void Localizer::initCommon() {
-  if (params_.seed != 0) {
-    mrpt::random::getRandomGenerator().randomize(params_.seed);
-    impl_->rng.seed(params_.seed);
-  }
+  // seed 0: keep the instance's stream (seeded from std::random_device at construction).
+  if (params_.seed != 0) impl_->rng.seed(params_.seed);
   pf_ = std::make_unique<Filter>(1);
   pf_->options.metricMap = map_->mrptMap();
   applyFilterOptions();
@@ -256,7 +438,7 @@ void Localizer::initCommon() {
 }
 
 void Localizer::applyFilterOptions() {
-  auto& o = impl_->pf.m_options;
+  auto& o = impl_->pf;
   o.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
   o.resamplingMethod = mrpt::bayes::CParticleFilter::prMultinomial;  // KLD requires it
   o.adaptiveSampleSize = params_.kld_adaptive;
@@ -283,7 +465,7 @@ void Localizer::initGaussian(double x, double y, double yaw, double cxx, double 
   const size_t N = static_cast<size_t>(params_.max_particles);
   pf_->m_particles.resize(N);
   std::normal_distribution<double> nd(0.0, 1.0);
-  auto& rng = impl_->rng;
+  auto& rng = impl_->rng.eng;
   const double sx = std::sqrt(cxx), sy = std::sqrt(cyy), sa = std::sqrt(caa);
   for (size_t i = 0; i < N; ++i) {
     const Pose2 m{x + sx * nd(rng), y + sy * nd(rng), wrapAngle(yaw + sa * nd(rng))};
@@ -298,7 +480,7 @@ void Localizer::initGlobal() {
   initCommon();
   const size_t N = static_cast<size_t>(params_.max_particles);
   pf_->m_particles.resize(N);
-  auto& rng = impl_->rng;
+  auto& rng = impl_->rng.eng;
   std::uniform_int_distribution<size_t> cell(0, impl_->free_cells.size() - 1);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   const int W = map_->data().width;
@@ -505,35 +687,24 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   pf_->acc_wl = pf_->acc_w = 0.0;
 
   applyFilterOptions();
-  auto& opts = I.pf.m_options;
+  auto& opts = I.pf;
   if (!P.kld_adaptive) {
     ++updates_since_resample_;
     opts.BETA = (updates_since_resample_ >= P.resample_interval) ? P.resample_ess : 0.0;
   }
 
-  // Observation: a genuine MRPT scan (the likelihood hook reads the prepared end points).
-  auto obs = mrpt::obs::CObservation2DRangeScan::Create();
-  obs->aperture = static_cast<float>((scan.n - 1) * scan.angle_increment);
-  obs->rightToLeft = true;
-  obs->maxRange = static_cast<float>(scan.range_max);
-  obs->sensorPose = mrpt::poses::CPose3D(laser.x, laser.y, 0.0, laser.yaw + scan.angle_min + 0.5 * obs->aperture, 0, 0);
-  mrpt::obs::CSensoryFrame sf;
-  sf.insert(obs);
-
-  mrpt::bayes::CParticleFilter::TParticleFilterStats stats;
+  // The likelihood hook reads the prepared end points; the motion model is the odometry
+  // increment's Gaussian. Filter::step() draws from this instance's generator only.
+  double ess = NAN;
   const bool moved_update = have_odom_;
   try {
     if (have_odom_) {
-      mrpt::obs::CActionRobotMovement2D act;
-      act.estimationMethod = mrpt::obs::CActionRobotMovement2D::emOdometry;
-      act.rawOdometryIncrementReading = mrpt::poses::CPose2D(incr.x, incr.y, incr.yaw);
-      act.poseChange = mrpt::poses::CPosePDFGaussian::Create(act.rawOdometryIncrementReading, odometryCovariance(incr, P));
-      mrpt::obs::CActionCollection acts;
-      acts.insert(act);
-      I.pf.executeOn(*pf_, &acts, &sf, &stats);
+      GaussianPoseSampler motion;
+      motion.set(incr, odometryCovariance(incr, P));
+      ess = pf_->step(&motion, opts, I.rng);
     } else {
       // First scan after an initialisation: weight only, no motion.
-      I.pf.executeOn(*pf_, nullptr, &sf, &stats);
+      ess = pf_->step(nullptr, opts, I.rng);
     }
   } catch (const std::exception& ex_mrpt) {
     // Should not happen with validated input; keep the caller alive and say so.
@@ -572,16 +743,16 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
       const int W = map_->data().width;
       const double res = map_->resolution();
       for (size_t k = 0; k < n_inj; ++k) {
-        const int c = I.free_cells[cell(I.rng)];
-        const double gx = ((c % W) + u01(I.rng)) * res, gy = ((c / W) + u01(I.rng)) * res;
-        const double ga = (2 * u01(I.rng) - 1) * M_PI;
+        const int c = I.free_cells[cell(I.rng.eng)];
+        const double gx = ((c % W) + u01(I.rng.eng)) * res, gy = ((c / W) + u01(I.rng.eng)) * res;
+        const double ga = (2 * u01(I.rng.eng) - 1) * M_PI;
         const double lw = parts[best].log_w + opts.powFactor * (pf_->logLik(gx, gy, ga) - ll_best);
         if (P.kld_adaptive) {
           parts.emplace_back();
           parts.back().d = mrpt::math::TPose2D(gx, gy, ga);
           parts.back().log_w = lw;
         } else {
-          auto& q = parts[pick(I.rng)];
+          auto& q = parts[pick(I.rng.eng)];
           q.d = mrpt::math::TPose2D(gx, gy, ga);
           q.log_w = lw;
         }
@@ -594,7 +765,7 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   LocalizerEstimate e = summarize(scan.stamp, odom);
   e.filter_updated = true;
   e.injected = injected;
-  e.ess = stats.ESS_beforeResample;
+  e.ess = ess;
   e.w_slow = w_slow_;
   e.w_fast = w_fast_;
   e.beams_used = static_cast<int>(ex_.size());

@@ -1,6 +1,7 @@
 // Localizer core tests on maps and scans made by construction (ray-cast in a synthetic
 // grid): every expected value is known from how the input was built.
 #include <gtest/gtest.h>
+#include <mrpt/random/RandomGenerators.h>
 
 #include <cmath>
 #include <cstdio>
@@ -508,4 +509,169 @@ TEST(Localizer, SkipsFilterUntilMotionAndCarriesPoseByOdometry) {
   EXPECT_TRUE(loc.setParams(p));
   EXPECT_EQ(loc.particles().size(), 2000u);
   EXPECT_EQ(loc.state(), LocalizerState::Initializing);
+}
+
+// ------------------------------------------------------------------ determinism
+namespace {
+// A fixed input sequence (scans, odometry, stamps) along aisle 1, made once, so that every
+// Localizer below sees exactly the same data.
+struct Recorded {
+  std::vector<std::vector<float>> scans;
+  std::vector<Pose2> odom;
+  std::vector<double> stamps;
+};
+
+// kidnap_at > 0: from that step on the robot is elsewhere (odometry knows nothing), so the
+// scan likelihood drops and recovery injects random particles.
+Recorded recordDrive(const GridMap& map, int steps, int kidnap_at = -1) {
+  Recorded rec;
+  std::mt19937 rng(31);
+  const Laser L;
+  cn_test::Odometry odo;
+  Pose2 truth{6.0, 5.75, 0.0};
+  for (int k = 0; k < steps; ++k) {
+    if (k == kidnap_at) truth = {18.0, 3.0, M_PI / 2};  // in the cross aisle, facing along it
+    rec.scans.push_back(cn_test::makeScan(map, truth, L, ScanNoise{}, rng));
+    rec.odom.push_back(odo.pose);
+    rec.stamps.push_back(k * 0.04);
+    truth = compose(truth, {0.03, 0, 0.002});
+    odo.step({0.03, 0, 0.002}, rng);
+  }
+  return rec;
+}
+
+// Everything an update reports, and the particle set, compared bit for bit.
+void expectSame(const LocalizerEstimate& a, const LocalizerEstimate& b, int k) {
+  EXPECT_EQ(a.filter_updated, b.filter_updated) << "step " << k;
+  EXPECT_EQ(a.pose.x, b.pose.x) << "step " << k;
+  EXPECT_EQ(a.pose.y, b.pose.y) << "step " << k;
+  EXPECT_EQ(a.pose.yaw, b.pose.yaw) << "step " << k;
+  for (int i = 0; i < 9; ++i) EXPECT_EQ(a.covariance(i), b.covariance(i)) << "step " << k;
+  EXPECT_EQ(a.particles, b.particles) << "step " << k;
+  EXPECT_EQ(a.injected, b.injected) << "step " << k;
+  EXPECT_EQ(a.w_slow, b.w_slow) << "step " << k;
+  EXPECT_EQ(a.w_fast, b.w_fast) << "step " << k;
+  if (!std::isnan(a.ess) || !std::isnan(b.ess)) {
+    EXPECT_EQ(a.ess, b.ess) << "step " << k;
+  }
+  EXPECT_EQ(a.state, b.state) << "step " << k;
+}
+
+bool sameParticles(const std::vector<Pose2>& a, const std::vector<Pose2>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i)
+    if (a[i].x != b[i].x || a[i].y != b[i].y || a[i].yaw != b[i].yaw) return false;
+  return true;
+}
+
+// Disturbs MRPT's process-global generator: an odd number of Gaussian samples (leaves one
+// cached) and some uniform ones. The Localizer must not notice.
+void drawFromMrptGlobal() {
+  auto& g = mrpt::random::getRandomGenerator();
+  for (int i = 0; i < 3; ++i) (void)g.drawGaussian1D_normalized();
+  (void)g.drawUniform32bit();
+  (void)g.drawUniform(0.0, 1.0);
+}
+
+// What the reference run exercised.
+struct RunCounts {
+  int updates = 0, resampled = 0, injections = 0;
+};
+
+RunCounts sameSeedSameNumbers(LocalizerParams p, bool global_init, int kidnap_at = -1) {
+  const OccupancyGridData g = cn_test::defaultHouse();
+  GridMap map(g);
+  const Recorded rec = recordDrive(map, 90, kidnap_at);
+  const Laser L;
+  auto init = [&](Localizer& loc) {
+    loc.setMap(g);
+    if (global_init)
+      loc.initGlobal();
+    else
+      loc.initGaussian(6.2, 5.6, 0.05, 0.04, 0.04, 0.01);
+  };
+  auto step = [&](Localizer& loc, int k) {
+    return loc.update(rec.odom[k], cn_test::scanInput(rec.scans[k], L, rec.stamps[k]), {L.x, L.y, L.yaw});
+  };
+  p.seed = 5;
+  LocalizerParams q = p;
+  q.seed = 6;
+
+  // Reference: a runs alone. Then b (same seed) runs interleaved with c (another seed) and
+  // with draws from MRPT's global generator between every call.
+  Localizer a(p);
+  init(a);
+  std::vector<LocalizerEstimate> ref;
+  const std::vector<Pose2> a_init = a.particles();
+  RunCounts n;
+  for (int k = 0; k < static_cast<int>(rec.scans.size()); ++k) {
+    ref.push_back(step(a, k));
+    const LocalizerEstimate& e = ref.back();
+    n.updates += e.filter_updated;
+    n.resampled += e.filter_updated && e.ess < p.resample_ess;
+    n.injections += e.injected > 0;
+  }
+  std::printf("[determinism] %d filter updates, %d with ESS < resample_ess, %d with injections, particles %d -> %d\n",
+              n.updates, n.resampled, n.injections, static_cast<int>(a_init.size()), ref.back().particles);
+  EXPECT_GT(n.updates, 20);
+  const std::vector<Pose2> a_end = a.particles();
+
+  drawFromMrptGlobal();
+  Localizer b(p), c(q);
+  init(c);
+  drawFromMrptGlobal();
+  init(b);
+  EXPECT_TRUE(sameParticles(b.particles(), a_init)) << "initial particles differ for the same seed";
+  EXPECT_FALSE(sameParticles(c.particles(), a_init)) << "seeds 5 and 6 gave the same initial particles";
+  for (int k = 0; k < static_cast<int>(rec.scans.size()); ++k) {
+    step(c, k);
+    drawFromMrptGlobal();
+    expectSame(ref[k], step(b, k), k);
+    if (::testing::Test::HasFailure()) break;  // the first differing step is enough
+  }
+  EXPECT_TRUE(sameParticles(b.particles(), a_end)) << "final particles differ for the same seed";
+  EXPECT_FALSE(sameParticles(c.particles(), a_end)) << "seeds 5 and 6 gave the same final particles";
+
+  // A re-initialisation reseeds: the same instance repeats its own run.
+  init(a);
+  EXPECT_TRUE(sameParticles(a.particles(), a_init));
+  for (int k = 0; k < 20; ++k) expectSame(ref[k], step(a, k), k);
+  return n;
+}
+}  // namespace
+
+TEST(LocalizerDeterminism, SameSeedSameNumbersInOneProcessKld) {
+  LocalizerParams p = testParams();
+  p.max_particles = 2000;
+  p.recovery_alpha_fast = 0.5;  // react within a few updates to the kidnap: recovery injects
+  EXPECT_GT(sameSeedSameNumbers(p, false, 30).injections, 0);
+}
+
+TEST(LocalizerDeterminism, SameSeedSameNumbersInOneProcessFixedSize) {
+  // Fixed count: MRPT's performResampling path (ESS < resample_ess) instead of KLD.
+  LocalizerParams p = testParams();
+  p.kld_adaptive = false;
+  p.max_particles = 1000;
+  EXPECT_GT(sameSeedSameNumbers(p, false).resampled, 0);
+}
+
+TEST(LocalizerDeterminism, SameSeedSameNumbersInOneProcessGlobalInit) {
+  // Global init: recovery injections and a spread-out KLD set.
+  LocalizerParams p = testParams();
+  p.max_particles = 3000;
+  sameSeedSameNumbers(p, true);
+}
+
+TEST(LocalizerDeterminism, SeedZeroIsNotReproducible) {
+  // seed 0: seeded from std::random_device, two instances differ.
+  LocalizerParams p = testParams();
+  p.seed = 0;
+  p.max_particles = 200;
+  const OccupancyGridData g = cn_test::defaultHouse();
+  Localizer a(p), b(p);
+  a.setMap(g);
+  b.setMap(g);
+  a.initGlobal();
+  b.initGlobal();
+  EXPECT_FALSE(sameParticles(a.particles(), b.particles()));
 }

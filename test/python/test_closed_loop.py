@@ -32,12 +32,36 @@ _RUN = ("from composite_nav.nav import closed_loop as cl; import json; "
 
 
 def test_same_seed_same_numbers():
-    # Fresh processes, as `make demo` runs them: MRPT's global generator keeps a cached
-    # Gaussian sample across re-seeding, so two runs inside one process may differ
-    # (known limitation, doc/LOCALIZER.md); across processes the numbers are identical.
+    # Fresh processes, as `make demo` runs them: the numbers are identical across processes
+    # (test_same_seed_same_numbers_in_one_process below covers runs inside one process).
     import subprocess
     import sys
     outs = [subprocess.run([sys.executable, "-c", _RUN], capture_output=True, text=True, check=True).stdout
             for _ in range(2)]
     assert outs[0] == outs[1]
     assert '"samples"' in outs[0]
+
+
+def _fingerprint(r):
+    # Every number a run reports: metrics (json: NaN == NaN), trajectory and laser yaw log.
+    import json
+    return (json.dumps(r.metrics, sort_keys=True), r.gt.tobytes(), r.log["yaw_laser"].tobytes(),
+            r.log["weight_laser"].tobytes())
+
+
+def test_same_seed_same_numbers_in_one_process():
+    # One process, the same config run again after other runs (other seeds and scenarios):
+    # identical numbers. Each Localizer draws from its own generator (doc/LOCALIZER.md,
+    # Determinism); MRPT's process-global one, which keeps a cached Gaussian sample across
+    # re-seeding, made the repeat depend on what ran before it.
+    def cfg():
+        return cl.RunConfig("nominal", "laser_only", seed=3, length=3.0)
+    first = cl.run(cfg())
+    assert first.metrics["samples"] > 20, first.metrics
+    between = [cl.RunConfig("waterlogged", "laser_only", seed=0, length=2.0),
+               cl.RunConfig("nominal", "laser_only", seed=5, length=2.5),
+               cl.RunConfig("mixed_house", "laser_only", seed=1, length=2.0)]
+    for other in between:
+        cl.run(other)
+        again = cl.run(cfg())
+        assert _fingerprint(again) == _fingerprint(first), (other.scenario, other.seed, first.metrics, again.metrics)
