@@ -58,7 +58,7 @@ struct NavigationParams {
   double steer_gain = 1.0;         ///< 1 = pure pursuit w = -2 v sin(yaw) / lookahead
   double turn_in_place_yaw = 0.8;  ///< rad; beyond this the robot stops and turns
   double goal_tolerance = 0.15;    ///< m along the leg
-  double aisle_end_zone = 1.0;     ///< m: the last part of an aisle leg is driven on the laser alone
+  double aisle_end_zone = 1.0;     ///< m: the last part of an aisle leg is driven on the laser alone (if usable)
   // Improved laser reliability: cross-track standard deviation and match score bounds.
   double laser_ct_std_min = 0.02;  ///< m, at or below: R = 1
   double laser_ct_std_max = 0.15;  ///< m, at or above: R = 0

@@ -229,7 +229,12 @@ NavOutput Navigator::step(double now, double dt) {
 
   NavigationParams fp = P;
   // Aisle ends and transits between aisles: no aisle is visible, the laser alone steers.
-  if (leg.kind == RouteLeg::Kind::Transit || last_along_ > len - P.aisle_end_zone) fp.mode = FusionMode::LaserOnly;
+  // In the aisle-end zone too, unless the laser is unusable there (lost in water, outside
+  // the aisle): then the vision, still valid and rated, finishes the aisle rather than the
+  // robot stopping a metre before its end.
+  const bool laser_usable = ls.valid && ls.reliability >= P.min_reliability;
+  if (leg.kind == RouteLeg::Kind::Transit || (last_along_ > len - P.aisle_end_zone && laser_usable))
+    fp.mode = FusionMode::LaserOnly;
   bool vg = false, lg = false;
   const FusedYaw f = fusion_.step(vs, ls, now, yaw_rate_, fp, &vg, &lg);
   out.vision_gated = vg;

@@ -281,6 +281,41 @@ TEST(Navigation, VisionOnlyStartsWhenTheLaserPutsItJustBeforeTheLeg) {
   EXPECT_GT(r.x, 0.3);
 }
 
+TEST(Navigation, VisionFinishesTheAisleWhenTheLaserIsUnusableInTheEndZone) {
+  // The laser pose has jumped to the neighbouring aisle (outside this one) from the start:
+  // fusion drives on the vision; in the aisle-end zone it used to switch to the laser
+  // alone and stop a metre before the end (mixed_house, aisle 2).
+  NavigationParams p;
+  Navigator nav(p, {aisle(6)});
+  Robot r;
+  r.y = 0.2;
+  const double dt = 0.05;
+  double t = 0;
+  NavOutput o;
+  bool in_end_zone = false;
+  for (int i = 0; i < 600 && !nav.done(); ++i, t += dt) {
+    feed(nav, r, t, true, false);
+    LaserInput l;
+    l.valid = true;
+    l.stamp = t;
+    l.x = r.x;
+    l.y = r.y - 2.7;
+    l.yaw = r.yaw;
+    l.reliability = l.reliability_paper = 0.9;
+    nav.setLaser(l);
+    o = nav.step(t, dt);
+    if (o.along > 6 - p.aisle_end_zone + 0.1 && !nav.done()) {
+      in_end_zone = true;
+      EXPECT_EQ(o.phase, NavPhase::Following) << o.reason;
+      EXPECT_EQ(o.dominant, Source::Vision);
+    }
+    r.move(o.v, o.w, dt);
+  }
+  EXPECT_TRUE(in_end_zone);
+  EXPECT_TRUE(nav.done());
+  EXPECT_NEAR(r.y, 0.2, 0.02);
+}
+
 TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   NavigationParams p;
   RouteLeg a1 = aisle(8);
