@@ -10,7 +10,7 @@ route:
 trajectory: {speed: 0.4, lateral_amplitude: 0.05, wavelength: 6.0, max_heading_deg: 3.0, random_fraction: 0.5}
 lighting: {ambient: 0.22, lamp_intensity: 1.0, lamp_radiance: 6.0}
 glare:
-  intensity: 30.0             # sun irradiance (normal to the sun) / lamp peak floor irradiance
+  intensity: 10.25            # sun irradiance / lamp peak floor irradiance; calibrated once (doc/CALIBRATION.md, was 30)
   cage_transmittance: 0.45    # per cage row crossed
   dapple: 0.3
   penumbra: 0.05

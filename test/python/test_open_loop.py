@@ -33,15 +33,16 @@ def test_nominal_laser_small_errors(nominal):
 
 
 def test_strong_light_degrades_vision(nominal):
-    """Sun patches: the vision errors grow and eq. 8-10 collapses (measured over 3 m, seeds
-    0 / 1: R_paper 0.033 / 0.046, yaw RMSE 0.60 / 0.61 deg vs 0.07, lateral 0.011 / 0.0125 m
-    vs 0.0017; with the geometric reliability, R_improved 0.93 vs nominal 0.99)."""
-    sl = open_loop.run_isolated("strong_light", seed=0, length=LENGTH, variants=("improved",), laser=False)
+    """Sun patches at the calibrated glare (intensity 10.25, doc/CALIBRATION.md), 3 m,
+    seeds 0 / 1: the paper's edge rule takes sun-patch boundaries for aisle edges (yaw RMSE
+    1.92 / 2.43 deg vs 0.07 nominal, lateral 0.037 / 0.048 m vs 0.0017) and eq. 8-10
+    collapses (R_paper 0.003 / 0.006 vs 0.95); the paired edges stay right (0.065 deg,
+    1.6 mm) and the geometric reliability says so (0.994)."""
+    sl = open_loop.run_isolated("strong_light", seed=0, length=LENGTH, variants=("improved", "paper"), laser=False)
     n = nominal
-    # eq. 8-10 collapses (the floor mask is ruined). The geometric reliability (the default
-    # since the reliability study, doc/VISION.md) does not: the paired edges stay right and
-    # the lateral error stays around a centimetre, which is what it is meant to report.
-    assert sl["vision_improved_rel_paper_mean"] < 0.5 * n["vision_improved_rel_paper_mean"]
-    assert sl["vision_improved_rel_improved_mean"] > 0.5
-    assert sl["vision_improved_lateral_rmse_m"] < 0.03
-    assert sl["vision_improved_yaw_rmse_deg"] > 2.0 * n["vision_improved_yaw_rmse_deg"]
+    assert sl["vision_paper_yaw_rmse_deg"] > 10.0 * n["vision_improved_yaw_rmse_deg"]
+    assert sl["vision_paper_lateral_rmse_m"] > 0.015
+    assert sl["vision_improved_rel_paper_mean"] < 0.2 * n["vision_improved_rel_paper_mean"]
+    assert sl["vision_improved_rel_improved_mean"] > 0.8
+    assert sl["vision_improved_lateral_rmse_m"] < 0.005
+    assert sl["vision_improved_yaw_rmse_deg"] < 0.2

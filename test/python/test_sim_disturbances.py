@@ -14,8 +14,8 @@ from composite_nav.sim.world import occupancy_grid, select_water_zones  # noqa: 
 XS = (4.0, 6.5, 9.0, 11.5, 14.0)
 
 
-def saturated_fraction(name):
-    sim = Simulator(load_scenario(name), seed=0)
+def saturated_fraction(name, **overrides):
+    sim = Simulator(load_scenario(name, overrides=overrides or None), seed=0)
     leg = sim.route[0]
     fr = []
     for x in XS:
@@ -25,11 +25,15 @@ def saturated_fraction(name):
 
 
 def test_strong_light_saturates():
+    """Strong sun (intensity 30) overexposes a tenth of the frame; the calibrated scenario
+    (10.25, doc/CALIBRATION.md) much less, but still far more than the lamp-lit nominal."""
     nom = saturated_fraction("nominal")
-    strong = saturated_fraction("strong_light")
-    print("saturated fraction: nominal %.4f strong_light %.4f" % (nom, strong))
+    strong = saturated_fraction("strong_light", **{"glare.intensity": 30.0})
+    calibrated = saturated_fraction("strong_light")
+    print("saturated fraction: nominal %.4f strong_light@30 %.4f calibrated %.4f" % (nom, strong, calibrated))
     assert strong > 0.10
     assert strong > 10.0 * nom + 0.01
+    assert calibrated > 10.0 * nom
 
 
 def test_glare_scales_with_intensity():
