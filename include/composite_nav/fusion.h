@@ -19,6 +19,10 @@ struct YawSample {
   double lateral = 0.0; ///< lateral offset from the line, m (+ left)
   double reliability = 0.0;  ///< [0,1]
   double stamp = -1.0;  ///< s; negative = never received
+  /// Relative precision (1/m^2, any common scale) that multiplies the reliability in the
+  /// mix of eq. 13 (inverse-variance weighting); 1 for both = the paper's eq. 13. Does not
+  /// enter the usability threshold (min_reliability acts on the reliabilities alone).
+  double precision = 1.0;
 };
 
 enum class FusionMode { Fusion = 0, VisionOnly = 1, LaserOnly = 2 };
@@ -38,6 +42,7 @@ struct FusedYaw {
   double yaw = 0.0;      ///< rad (0 when invalid)
   double lateral = 0.0;  ///< m (0 when invalid)
   double weight_vision = 0.0;  ///< effective reliabilities used, [0,1]
+  double share_vision = 0.0;   ///< share of the vision in the fused yaw, [0,1] (reliability x precision)
   double weight_laser = 0.0;
   bool vision_fresh = false;
   bool laser_fresh = false;

@@ -64,6 +64,11 @@ struct NavigationParams {
   double laser_ct_std_max = 0.15;  ///< m, at or above: R = 0
   double laser_match_min = 0.3;    ///< match score at or below: R = 0
   double laser_match_good = 0.7;   ///< match score at or above: no penalty
+  /// Improved model: mix the two yaws by reliability x precision (inverse variance of the
+  /// lateral position) instead of reliability alone. Laser: 1/max(cross-track std,
+  /// laser_ct_std_min)^2 from its covariance; vision: 1/vision_lateral_std^2.
+  bool precision_weighting = true;
+  double vision_lateral_std = 0.005;  ///< m, lateral std of a fully reliable vision (open loop: 1.6-1.9 mm)
   /** Throws std::invalid_argument naming the first bad field. */
   void validate() const;
 };
@@ -104,6 +109,7 @@ struct NavOutput {
   double along = 0;      ///< m along the current leg (from the laser pose)
   double yaw_vision = 0, yaw_laser = 0, yaw_fused = 0, lateral_fused = 0;
   double weight_vision = 0, weight_laser = 0;
+  double share_vision = 0;  ///< share of the vision in the fused yaw (reliability x precision), [0,1]
   bool vision_fresh = false, laser_fresh = false, vision_gated = false, laser_gated = false;
   /// The laser pose lies outside the current aisle (farther than width/2 from its centre
   /// line, i.e. inside a cage row): the filter has jumped (often into a similar aisle), so

@@ -47,11 +47,16 @@ FusedYaw fuseYaw(const YawSample& v, const YawSample& l, double now, const Fusio
       f.reason = "both_unreliable";
     return f;
   }
-  const double a = f.weight_vision / s;
+  // Mixing share: reliability x precision (inverse-variance weighting when the sources
+  // give their precision); with equal precisions this is eq. 13 exactly.
+  const double pv = f.weight_vision * (std::isfinite(v.precision) && v.precision > 0 ? v.precision : 0.0);
+  const double pl = f.weight_laser * (std::isfinite(l.precision) && l.precision > 0 ? l.precision : 0.0);
+  const double a = (pv + pl > 0) ? pv / (pv + pl) : f.weight_vision / s;
+  f.share_vision = a;
   const double lv = use_v ? v.yaw : 0.0, ll = use_l ? l.yaw : 0.0;
   f.yaw = (f.weight_laser == 0.0) ? wrapAngle(lv) : wrapAngle(ll + a * wrapAngle(lv - ll));
   f.lateral = a * (use_v ? v.lateral : 0.0) + (1.0 - a) * (use_l ? l.lateral : 0.0);
-  f.dominant = f.weight_vision >= f.weight_laser ? Source::Vision : Source::Laser;
+  f.dominant = a >= 0.5 ? Source::Vision : Source::Laser;
   f.valid = true;
   f.reason = !use_v ? "vision_unavailable" : (!use_l ? "laser_unavailable" : "ok");
   if (p.mode != FusionMode::Fusion) f.reason = "ok";

@@ -30,6 +30,7 @@ void NavigationParams::validate() const {
   require(turn_in_place_yaw > 0 && turn_in_place_yaw < M_PI, "turn_in_place_yaw must be in (0, pi)");
   require(goal_tolerance > 0, "goal_tolerance must be > 0");
   require(aisle_end_zone >= 0, "aisle_end_zone must be >= 0");
+  require(vision_lateral_std > 0, "vision_lateral_std must be > 0");
   require(laser_ct_std_min >= 0 && laser_ct_std_min < laser_ct_std_max, "need 0 <= laser_ct_std_min < laser_ct_std_max");
   require(laser_match_min < laser_match_good, "need laser_match_min < laser_match_good");
 }
@@ -185,6 +186,10 @@ NavOutput Navigator::step(double now, double dt) {
       const double r_ct = normalizeDecreasing(std::sqrt(std::max(0.0, var_ct)), P.laser_ct_std_min, P.laser_ct_std_max);
       const double r_match = std::clamp((laser_.match_score - P.laser_match_min) / (P.laser_match_good - P.laser_match_min), 0.0, 1.0);
       ls.reliability = r_ct * r_match;
+      if (P.precision_weighting) {
+        const double sd = std::max(std::sqrt(std::max(0.0, var_ct)), std::max(P.laser_ct_std_min, 1e-4));
+        ls.precision = 1.0 / (sd * sd);
+      }
     } else {
       ls.reliability = laser_.reliability;
     }
@@ -223,6 +228,10 @@ NavOutput Navigator::step(double now, double dt) {
     vs.yaw = vision_.yaw[k];
     vs.lateral = vision_.lateral[k];
     vs.reliability = P.reliability_model == VisionReliabilityModel::Paper ? vision_.reliability_paper : vision_.reliability;
+    // Precision only when the laser gives one too (improved model with a covariance);
+    // otherwise both stay 1 and eq. 13 mixes by reliability alone.
+    if (P.reliability_model != VisionReliabilityModel::Paper && P.precision_weighting && laser_.has_covariance)
+      vs.precision = 1.0 / (P.vision_lateral_std * P.vision_lateral_std);
     vs.stamp = vision_.stamp;
   }
   out.yaw_vision = vs.yaw;
@@ -243,6 +252,7 @@ NavOutput Navigator::step(double now, double dt) {
   out.laser_fresh = f.laser_fresh;
   out.weight_vision = f.weight_vision;
   out.weight_laser = f.weight_laser;
+  out.share_vision = f.share_vision;
   out.fused_valid = f.valid;
   out.yaw_fused = f.yaw;
   out.lateral_fused = f.lateral;

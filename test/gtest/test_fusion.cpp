@@ -84,6 +84,29 @@ TEST(Fusion, AveragesOnTheCircle) {
   EXPECT_NEAR(std::abs(wrapAngle(f.yaw)) / kDeg, 180.0, 1e-6);
 }
 
+TEST(Fusion, PrecisionScalesTheMixNotTheThreshold) {
+  // Equal reliabilities, vision 4x as precise: share 0.8 (inverse-variance weighting).
+  YawSample v = sample(1.0, 0.9), l = sample(0.0, 0.9);
+  v.precision = 4.0;
+  l.precision = 1.0;
+  FusedYaw f = fuseYaw(v, l, 10.0, FusionParams{});
+  ASSERT_TRUE(f.valid);
+  EXPECT_NEAR(f.share_vision, 0.8, 1e-12);
+  EXPECT_NEAR(f.yaw, 0.8 * M_PI / 180.0, 1e-12);
+  EXPECT_EQ(f.dominant, Source::Vision);
+  // Same precisions: exactly eq. 13.
+  v.precision = l.precision = 7.0;
+  f = fuseYaw(sample(-24.12, 0.045), sample(1.46, 0.95), 10.0, FusionParams{});
+  const FusedYaw g = fuseYaw([&] { YawSample a = sample(-24.12, 0.045); a.precision = 7; return a; }(),
+                             [&] { YawSample b = sample(1.46, 0.95); b.precision = 7; return b; }(), 10.0,
+                             FusionParams{});
+  EXPECT_NEAR(f.yaw, g.yaw, 1e-12);
+  // A huge precision does not make an unreliable pair usable.
+  YawSample a = sample(1.0, 0.0), b = sample(0.0, 0.0);
+  a.precision = 1e6;
+  EXPECT_FALSE(fuseYaw(a, b, 10.0, FusionParams{}).valid);
+}
+
 TEST(Reliability, NormalisationFallsWithError) {
   EXPECT_DOUBLE_EQ(normalizeDecreasing(0.0, 0.0, 1.0), 1.0);
   EXPECT_DOUBLE_EQ(normalizeDecreasing(0.25, 0.0, 1.0), 0.75);
