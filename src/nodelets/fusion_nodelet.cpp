@@ -50,6 +50,8 @@ NavigationParams paramsFromConfig(const FusionConfig& c) {
   p.laser_ct_std_max = c.laser_ct_std_max;
   p.laser_match_min = c.laser_match_min;
   p.laser_match_good = c.laser_match_good;
+  p.precision_weighting = c.precision_weighting;
+  p.vision_lateral_std = c.vision_lateral_std;
   return p;
 }
 
@@ -149,6 +151,7 @@ class FusionNodelet : public nodelet::Nodelet {
   }
 
   void onVision(const AisleObservationConstPtr& msg) {
+    const ros::WallTime rx = ros::WallTime::now();  // for the latency debug log only
     std::lock_guard<std::mutex> lock(mutex_);
     const double now = ros::Time::now().toSec();
     std::string problem = checkStamp(msg->header.stamp, last_vision_stamp_, now);
@@ -184,10 +187,14 @@ class FusionNodelet : public nodelet::Nodelet {
       NODELET_WARN_THROTTLE(5, "aisle_observation invalid (%s): vision not used", msg->reason.c_str());
     }
     navigator_->setVision(in);
-    if (step_on_input_) stepAndPublish(now);
+    if (step_on_input_) {
+      stepAndPublish(now);
+      logLatency("aisle_observation", msg->header.stamp, rx);
+    }
   }
 
   void onLaser(const LaserYawConstPtr& msg) {
+    const ros::WallTime rx = ros::WallTime::now();  // for the latency debug log only
     std::lock_guard<std::mutex> lock(mutex_);
     const double now = ros::Time::now().toSec();
     std::string problem = checkStamp(msg->header.stamp, last_laser_stamp_, now);
@@ -227,7 +234,10 @@ class FusionNodelet : public nodelet::Nodelet {
       NODELET_WARN_THROTTLE(5, "laser_yaw invalid (%s): laser not used", msg->reason.c_str());
     }
     navigator_->setLaser(in);
-    if (step_on_input_) stepAndPublish(now);
+    if (step_on_input_) {
+      stepAndPublish(now);
+      logLatency("laser_yaw", msg->header.stamp, rx);
+    }
   }
 
   void onOdom(const nav_msgs::OdometryConstPtr& msg) {
@@ -252,6 +262,14 @@ class FusionNodelet : public nodelet::Nodelet {
     cmd_in_v_ = msg->linear.x;
     cmd_in_w_ = msg->angular.z;
     last_cmd_in_rx_ = ros::Time::now().toSec();
+  }
+
+  // Off by default (a disabled debug log costs one branch). test/bench/bench_latency.py
+  // enables it to split its end-to-end latency into its own transport and the time spent
+  // in the manager (input callback entry -> cmd_vel publish, wall clock).
+  void logLatency(const char* input, const ros::Time& stamp, const ros::WallTime& rx) {
+    NODELET_DEBUG_NAMED("latency", "latency %s stamp %.6f rx %.6f cmd_vel %.6f", input, stamp.toSec(), rx.toSec(),
+                        cmd_wall_.toSec());
   }
 
   // ---- control ------------------------------------------------------------------
@@ -310,6 +328,7 @@ class FusionNodelet : public nodelet::Nodelet {
     cmd.linear.x = v;
     cmd.angular.z = w;
     cmd_pub_.publish(cmd);
+    cmd_wall_ = ros::WallTime::now();
 
     auto st = boost::make_shared<FusionState>();
     st->header.stamp.fromSec(now);
@@ -386,6 +405,7 @@ class FusionNodelet : public nodelet::Nodelet {
   ros::Publisher cmd_pub_, state_pub_;
   ros::Subscriber vision_sub_, laser_sub_, odom_sub_, cmd_in_sub_;
   ros::Timer timer_, diag_timer_;
+  ros::WallTime cmd_wall_;  // when the last cmd_vel was published (latency debug log)
   diagnostic_updater::Updater diag_;
   std::unique_ptr<dynamic_reconfigure::Server<FusionConfig>> reconfigure_;
 };

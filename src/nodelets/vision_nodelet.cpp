@@ -165,6 +165,7 @@ class VisionNodelet : public nodelet::Nodelet {
   }
 
   void onImage(const sensor_msgs::ImageConstPtr& msg) {
+    const ros::WallTime rx = ros::WallTime::now();  // for the latency debug log only
     const std::string problem = ros_conv::checkImage(*msg);
     if (!problem.empty()) {
       NODELET_ERROR_THROTTLE(5, "dropping image: %s", problem.c_str());
@@ -245,6 +246,11 @@ class VisionNodelet : public nodelet::Nodelet {
       obs->right_nav[i] = r.right_nav[i];
     }
     obs_pub_.publish(obs);
+    // Off by default (a disabled debug log costs one branch). test/bench/bench_latency.py
+    // enables it to split its end-to-end latency into its own transport and the time
+    // spent in the manager (callback entry -> publish, wall clock).
+    NODELET_DEBUG_NAMED("latency", "latency image stamp %.6f rx %.6f aisle_observation %.6f",
+                        msg->header.stamp.toSec(), rx.toSec(), ros::WallTime::now().toSec());
 
     if (debug_pub_.getNumSubscribers() > 0) {
       cv_bridge::CvImage out(msg->header, sensor_msgs::image_encodings::BGR8, pipeline_->renderOverlay(cv->image, r));

@@ -16,12 +16,36 @@ Configurations (same run, same frames):
   stack_timer vision + fusion with the default 20 Hz timer (cmd_vel at control_rate):
               age of the newest input at each cmd_vel (bounded by the timer period)
 CPU: utime + stime of the manager process from /proc/<pid>/stat over the measured window,
-in % of one core. Usage: bench_latency.py BUILD_DIR [--duration 20] [--csv OUT]
+in % of one core.
+
+What the end-to-end numbers (obs_*, cmd_*) include: this Python process serialising the
+921 KB image (rospy), sending it over loopback TCP, roscpp reading and deserialising it in
+the manager, the nodelets, and the output travelling back over TCP to a rospy subscriber
+(tcp_nodelay). The transport and the rospy ends are the harness's, not the nodelets': a
+camera nodelet in the same manager hands over a shared_ptr without any of it.
+So each configuration runs twice. Pass 1, all loggers at their defaults (as in
+production): the end-to-end numbers and CPU. Pass 2: the nodelets' `latency` debug loggers
+(off by default) are switched on through the manager's set_logger_level service; their
+wall-clock times, read from the manager's stdout, give the split:
+  mgr_*      in the manager: callback entry of the first nodelet the input reaches ->
+             publish of the output (vision: image -> aisle_observation; img2cmd and
+             stack: image or laser_yaw -> cmd_vel; not for stack_timer, whose cmd_vel
+             follows the timer). The hop between the nodelets is inside; the dispatch of
+             the first callback (the nodelet manager's queue thread handing it to a worker
+             thread) is not, though a camera nodelet in the same manager would still pay it.
+  harness_img_in_median_ms    image stamp -> vision callback entry (rospy, TCP, roscpp
+                              deserialisation, the manager's dispatch)
+  harness_laser_in_median_ms  laser_yaw stamp -> fusion callback entry (a small message)
+  harness_out_median_ms       aisle_observation publish -> receipt here (vision config)
+  timed_*_median_ms           pass 2's end-to-end medians: what the logging itself costs
+--no-manager-timing skips pass 2 (those columns = nan).
+Usage: bench_latency.py BUILD_DIR [--duration 20] [--csv OUT] [--workers 4] [--no-manager-timing]
 """
 import argparse
 import bisect
 import math
 import os
+import re
 import signal
 import socket
 import subprocess
@@ -58,6 +82,9 @@ def main():
     ap.add_argument("--warmup", type=float, default=3.0)
     ap.add_argument("--csv", default="")
     ap.add_argument("--configs", default="vision,img2cmd,stack,stack_timer")
+    ap.add_argument("--workers", type=int, default=4, help="the manager's num_worker_threads (jackal.launch: 4)")
+    ap.add_argument("--no-manager-timing", action="store_true",
+                    help="leave the nodelets' latency debug loggers off (no mgr_*/harness_* columns)")
     a = ap.parse_args()
 
     port = free_port()
@@ -66,8 +93,8 @@ def main():
     os.environ.setdefault("ROS_HOME", os.path.join(a.build, "ros_home"))
     started = []
 
-    def spawn(args):
-        p = subprocess.Popen(args, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    def spawn(args, stdout=subprocess.DEVNULL, env=None):
+        p = subprocess.Popen(args, stdout=stdout, stderr=subprocess.DEVNULL, start_new_session=True, env=env)
         started.append(p)
         return p
 
@@ -106,6 +133,7 @@ def run(a, spawn, stop, started):
     from composite_nav import _core
     from composite_nav.sim.camera import camera_info_fields
     from composite_nav.msg import AisleObservation, LaserYaw
+    from roscpp.srv import SetLoggerLevel
 
     rospy.init_node("bench_latency", disable_signals=True)
     rospy.set_param("/use_sim_time", False)
@@ -143,10 +171,24 @@ def run(a, spawn, stop, started):
 
     route = [{"kind": "aisle", "start": [0.0, 0.0], "end": [1000.0, 0.0], "width": 1.2, "line": "left"}]
     results = []
-    for name in a.configs.split(","):
+    # Each configuration runs twice: with the loggers off (end-to-end latency and CPU, as in
+    # production), then with the latency loggers on (the in-manager split only).
+    # stack_timer has no in-manager number (its cmd_vel follows the timer): no pass 2.
+    passes = [(n, timed) for n in a.configs.split(",")
+              for timed in ((False,) if a.no_manager_timing or n == "stack_timer" else (False, True))]
+    for name, timed in passes:
         fusion = name != "vision"
         laser = name in ("stack", "stack_timer")
-        mgr = spawn(["rosrun", "nodelet", "nodelet", "manager", "__name:=bench_mgr", "_num_worker_threads:=4"])
+        # In the timed pass the manager's stdout carries the latency debug lines.
+        mgr_log_path = os.path.join(os.environ["ROS_HOME"], "bench_latency_%s_manager.log" % name)
+        if timed:
+            os.makedirs(os.path.dirname(mgr_log_path), exist_ok=True)
+            mgr_log = open(mgr_log_path, "w")
+        else:
+            mgr_log = subprocess.DEVNULL
+        mgr = spawn(["rosrun", "nodelet", "nodelet", "manager", "__name:=bench_mgr",
+                     "_num_worker_threads:=%d" % a.workers],
+                    stdout=mgr_log, env=dict(os.environ, ROSCONSOLE_STDOUT_LINE_BUFFERED="1"))
         procs = [mgr]
         procs.append(spawn(["rosrun", "nodelet", "nodelet", "load", "composite_nav/VisionNodelet", "bench_mgr",
                             "__name:=vision", "image:=/camera/color/image_raw",
@@ -166,6 +208,12 @@ def run(a, spawn, stop, started):
                                               (fusion and pub_odom.get_num_connections() == 0)):
             time.sleep(0.1)
         time.sleep(1.0)
+        if timed:
+            # Logger names: ros.<package>.<nodelet name>.<suffix> (NODELET_DEBUG_NAMED).
+            set_level = rospy.ServiceProxy("/bench_mgr/set_logger_level", SetLoggerLevel)
+            set_level.wait_for_service(10)
+            for nodelet_name in ["vision"] + (["fusion_nav"] if fusion else []):
+                set_level(logger="ros.composite_nav./%s.latency" % nodelet_name, level="debug")
         with lock:
             for k in sent:
                 sent[k] = []
@@ -250,31 +298,87 @@ def run(a, spawn, stop, started):
         r = {"config": name, "images": len(sent["img"]), "lasers": len(sent["las"]), "observations": len(obs),
              "cmd_vel": len(cmds), "obs_median_ms": pct(lat_obs, 50), "obs_p99_ms": pct(lat_obs, 99),
              "cmd_median_ms": pct(lat_cmd, 50), "cmd_p99_ms": pct(lat_cmd, 99), "cpu_pct": cpu_pct}
-        results.append(r)
         for p in reversed(procs):
             stop(p)
             started.remove(p)
+        if timed:
+            mgr_log.close()
+            # Into the row of the plain pass just before; the timed pass's own end-to-end
+            # medians show what the logging costs.
+            results[-1].update(manager_timing(mgr_log_path, name, sent, obs, t_stop))
+            results[-1].update(timed_obs_median_ms=r["obs_median_ms"], timed_cmd_median_ms=r["cmd_median_ms"])
+        else:
+            r.update(dict.fromkeys(TIMED_KEYS, float("nan")))
+            results.append(r)
         time.sleep(1.0)
 
     base = results[0] if results and results[0]["config"] == "vision" else None
     hdr = ("config", "images", "lasers", "observations", "cmd_vel", "obs_median_ms", "obs_p99_ms", "cmd_median_ms",
-           "cmd_p99_ms", "cpu_pct")
+           "cmd_p99_ms", "cpu_pct") + TIMED_KEYS
     if a.csv:
         with open(a.csv, "w") as f:
             f.write(",".join(hdr) + "\n")
             for r in results:
                 f.write(",".join(("%.4f" % r[k]) if isinstance(r[k], float) else str(r[k]) for k in hdr) + "\n")
-    print("%-12s %6s %6s %6s %6s | %9s %8s | %9s %8s | %6s %s" % ("config", "img", "laser", "obs", "cmd",
-          "obs med", "obs p99", "cmd med", "cmd p99", "CPU %", "(vs vision alone)"))
+    print("end to end (harness transport included) | in the manager | harness transport medians (see --help)")
+    print("%-12s %6s %6s %6s %6s | %9s %8s | %9s %8s | %6s | %9s %8s | %7s %7s %7s | %s" % (
+        "config", "img", "laser", "obs", "cmd", "obs med", "obs p99", "cmd med", "cmd p99", "CPU %", "mgr med",
+        "mgr p99", "img in", "las in", "out", "(vs vision alone)"))
     for r in results:
         ratio = ""
         if base and r is not base:
             ratio = "obs med x%.2f, CPU x%.2f" % (r["obs_median_ms"] / base["obs_median_ms"],
                                                  r["cpu_pct"] / base["cpu_pct"])
-        print("%-12s %6d %6d %6d %6d | %7.2fms %6.2fms | %7.2fms %6.2fms | %6.1f %s" % (
-            r["config"], r["images"], r["lasers"], r["observations"], r["cmd_vel"], r["obs_median_ms"],
-            r["obs_p99_ms"], r["cmd_median_ms"], r["cmd_p99_ms"], r["cpu_pct"], ratio))
+        print("%-12s %6d %6d %6d %6d | %7.2fms %6.2fms | %7.2fms %6.2fms | %6.1f | %7.2fms %6.2fms | %5.2fms %5.2fms "
+              "%5.2fms | %s" % (r["config"], r["images"], r["lasers"], r["observations"], r["cmd_vel"],
+                                r["obs_median_ms"], r["obs_p99_ms"], r["cmd_median_ms"], r["cmd_p99_ms"], r["cpu_pct"],
+                                r["mgr_median_ms"], r["mgr_p99_ms"], r["harness_img_in_median_ms"],
+                                r["harness_laser_in_median_ms"], r["harness_out_median_ms"], ratio))
     return 0
+
+
+TIMED_KEYS = ("mgr_median_ms", "mgr_p99_ms", "harness_img_in_median_ms", "harness_laser_in_median_ms",
+              "harness_out_median_ms", "timed_obs_median_ms", "timed_cmd_median_ms")
+LATENCY_RE = re.compile(r"latency (\w+) stamp ([0-9.]+) rx ([0-9.]+) (\w+) ([0-9.]+)")
+
+
+def manager_timing(path, name, sent, obs, t_stop):
+    """In-manager latency from the nodelets' latency debug lines (wall clock, seconds)."""
+    vision = {}  # image stamp -> (rx, aisle_observation publish)
+    cmds = []  # (input, stamp, rx at the fusion, cmd_vel publish)
+    with open(path) as f:
+        for line in f:
+            m = LATENCY_RE.search(line)
+            if not m:
+                continue
+            inp, stamp, rx, out, t_out = m.group(1), float(m.group(2)), float(m.group(3)), m.group(4), float(m.group(5))
+            if out == "aisle_observation":
+                vision[round(stamp, 6)] = (rx, t_out)
+            elif out == "cmd_vel":
+                cmds.append((inp, stamp, rx, t_out))
+    t0 = sent["img"][0] if sent["img"] else float("inf")
+    measured = lambda stamp: t0 <= stamp <= t_stop  # noqa: E731 (the measured window)
+    img_in = [(v[0] - s) * 1e3 for s, v in vision.items() if measured(s)]
+    laser_in = [(rx - s) * 1e3 for (inp, s, rx, _) in cmds if inp == "laser_yaw" and measured(s)]
+    out = [(r_ - vision[round(s, 6)][1]) * 1e3 for (r_, s) in obs if round(s, 6) in vision]
+    if name == "vision":
+        mgr = [(v[1] - v[0]) * 1e3 for s, v in vision.items() if measured(s)]
+    elif name == "stack_timer":
+        mgr = []
+    else:
+        mgr = []
+        for inp, s, rx, t_cmd in cmds:
+            if not measured(s):
+                continue
+            if inp == "aisle_observation":
+                v = vision.get(round(s, 6))
+                if v is not None:
+                    mgr.append((t_cmd - v[0]) * 1e3)  # image callback entry -> cmd_vel
+            else:
+                mgr.append((t_cmd - rx) * 1e3)  # laser_yaw callback entry -> cmd_vel
+    return {"mgr_median_ms": pct(mgr, 50), "mgr_p99_ms": pct(mgr, 99), "harness_img_in_median_ms": pct(img_in, 50),
+            "harness_laser_in_median_ms": pct(laser_in, 50),
+            "harness_out_median_ms": pct(out, 50) if name == "vision" else float("nan")}
 
 
 if __name__ == "__main__":
