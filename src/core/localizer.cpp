@@ -387,6 +387,14 @@ bool Localizer::setParams(const LocalizerParams& params) {
   impl_->table_valid = false;
   if (reinit) {
     const LocalizerEstimate e = last_;
+    // The recovery averages describe how well scans fit the map here, not the particle set:
+    // they survive a resize. Restarted, w_slow would be seeded by the first update on the
+    // fresh set (weighted without motion at the estimate: ~0.94 against ~0.72 in steady
+    // tracking); with alpha_slow 0.001 it never comes down, 1 - w_fast/w_slow stays above
+    // recovery_threshold and random particles are injected at every update until one in
+    // another stretch of a featureless aisle takes over (seen as a 7-20 m jump in
+    // localizer_reconfigure.test, about 1 run in 6).
+    const double w_slow = w_slow_, w_fast = w_fast_;
     if (e.valid) {
       initGaussian(e.pose.x, e.pose.y, e.pose.yaw, std::max(1e-4, e.covariance(0, 0)),
                    std::max(1e-4, e.covariance(1, 1)), std::max(1e-4, e.covariance(2, 2)));
@@ -401,6 +409,8 @@ bool Localizer::setParams(const LocalizerParams& params) {
         }
       }
     }
+    w_slow_ = w_slow;
+    w_fast_ = w_fast;
   }
   return reinit;
 }

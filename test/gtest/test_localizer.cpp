@@ -675,3 +675,47 @@ TEST(LocalizerDeterminism, SeedZeroIsNotReproducible) {
   b.initGlobal();
   EXPECT_FALSE(sameParticles(a.particles(), b.particles()));
 }
+
+// A resize through setParams (as dynamic_reconfigure does) re-initialises the set at the
+// estimate but keeps the recovery averages: restarted, w_slow was seeded by the first
+// weight-only update on the fresh set (higher than in steady tracking), so 1 - w_fast/w_slow
+// stayed above recovery_threshold and random particles were injected at every update of a
+// robot that was not lost (localizer_reconfigure.test jumped 7-20 m along the aisle).
+TEST(Localizer, ResizeKeepsRecoveryAveragesAndInjectsNothingWhileTracking) {
+  const OccupancyGridData g = cn_test::defaultHouse();
+  GridMap map(g);
+  const Recorded rec = recordDrive(map, 160);
+  const Laser L;
+  LocalizerParams p = testParams();
+  p.seed = 3;
+  ASSERT_GT(p.recovery_alpha_slow, 0.0);  // recovery on, as by default
+  Localizer loc(p);
+  loc.setMap(g);
+  loc.initGaussian(6.0, 5.75, 0.0, 0.01, 0.01, 0.003);
+  auto step = [&](int k) {
+    return loc.update(rec.odom[k], cn_test::scanInput(rec.scans[k], L, rec.stamps[k]), {L.x, L.y, L.yaw});
+  };
+  LocalizerEstimate e;
+  int k = 0;
+  for (; k < 60; ++k) e = step(k);
+  ASSERT_EQ(e.state, LocalizerState::Tracking);
+  ASSERT_GT(e.w_slow, 0.0);
+  const double w_slow = e.w_slow;
+  p.kld_adaptive = false;
+  p.max_particles = 5000;
+  ASSERT_TRUE(loc.setParams(p));
+  int injected = 0, updates = 0;
+  double first_w_slow = -1;
+  for (; k < static_cast<int>(rec.scans.size()); ++k) {
+    e = step(k);
+    if (!e.filter_updated) continue;
+    if (first_w_slow < 0) first_w_slow = e.w_slow;
+    ++updates;
+    injected += e.injected;
+  }
+  EXPECT_GT(updates, 10);
+  // One update moves w_slow by recovery_alpha_slow (0.001) of the difference at most.
+  EXPECT_NEAR(first_w_slow, w_slow, 0.01 * w_slow);
+  EXPECT_EQ(injected, 0);
+  EXPECT_EQ(e.state, LocalizerState::Tracking);
+}
