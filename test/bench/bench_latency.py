@@ -361,10 +361,9 @@ def manager_timing(path, name, sent, obs, t_stop):
     img_in = [(v[0] - s) * 1e3 for s, v in vision.items() if measured(s)]
     laser_in = [(rx - s) * 1e3 for (inp, s, rx, _) in cmds if inp == "laser_yaw" and measured(s)]
     out = [(r_ - vision[round(s, 6)][1]) * 1e3 for (r_, s) in obs if round(s, 6) in vision]
+    # (stack_timer has no timed pass: its cmd_vel follows the timer, not an input.)
     if name == "vision":
         mgr = [(v[1] - v[0]) * 1e3 for s, v in vision.items() if measured(s)]
-    elif name == "stack_timer":
-        mgr = []
     else:
         mgr = []
         for inp, s, rx, t_cmd in cmds:
