@@ -57,8 +57,15 @@ struct NavigationParams {
   double acc_lim_theta = 2.0;      ///< rad/s^2
   double steer_gain = 1.0;         ///< 1 = pure pursuit w = -2 v sin(yaw) / lookahead
   double turn_in_place_yaw = 0.8;  ///< rad; beyond this the robot stops and turns
+  /// rad; a turn in place goes on until the fused yaw is below this (hysteresis): leaving
+  /// it at turn_in_place_yaw, pure pursuit drove the rest of a corner as an arc of radius
+  /// lookahead / (2 sin yaw) and entered the next aisle ~0.25 m off its line.
+  double turn_in_place_exit_yaw = 0.1;
   double goal_tolerance = 0.15;    ///< m along the leg
   double aisle_end_zone = 1.0;     ///< m: the last part of an aisle leg is driven on the laser alone (if usable)
+  /// In the aisle-end zone with no usable source (the vision ends there by design, the
+  /// laser may be lost): drive straight to the aisle's end on odometry instead of stopping.
+  bool end_zone_dead_reckoning = true;
   // Improved laser reliability: cross-track standard deviation and match score bounds.
   double laser_ct_std_min = 0.02;  ///< m, at or below: R = 1
   double laser_ct_std_max = 0.15;  ///< m, at or above: R = 0
@@ -115,6 +122,10 @@ struct NavOutput {
   /// line, i.e. inside a cage row): the filter has jumped (often into a similar aisle), so
   /// the laser is not used on this step, in any mode.
   bool laser_outside_aisle = false;
+  /// On a transit that ends at the start of the next aisle's navigation line and points
+  /// along it: the vision of that aisle is used whenever valid (all modes but laser_only;
+  /// while the vision is not valid the laser drives alone, as on any transit).
+  bool approach = false;
   bool fused_valid = false;
   Source dominant = Source::None;
 };
@@ -190,8 +201,10 @@ class Navigator {
   double yaw_rate_ = 0;
   int leg_ = 0;
   size_t next_stop_ = 0;
+  bool turning_ = false;
   double dwell_until_ = -1;
   double last_along_ = 0;
+  double last_laser_stamp_ = -1;
   YawFusion fusion_;
   LimitedCommand cmd_;
 };

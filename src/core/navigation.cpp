@@ -15,6 +15,11 @@ void require(bool ok, const char* what) {
 double approach(double x, double target, double step) {
   return x + std::clamp(target - x, -step, step);
 }
+// A transit "leads into" the next aisle when it ends at the start of that aisle's
+// navigation line and points along it.
+constexpr double kApproachMaxAngle = 2.0 * M_PI / 180.0;  // rad
+constexpr double kApproachMaxGap = 0.05;                  // m
+constexpr double kApproachMaxHeading = 20.0 * M_PI / 180.0;  // rad
 }  // namespace
 
 void NavigationParams::validate() const {
@@ -28,6 +33,8 @@ void NavigationParams::validate() const {
   require(acc_lim_x > 0 && acc_lim_theta > 0, "acc_lim_x and acc_lim_theta must be > 0");
   require(steer_gain > 0, "steer_gain must be > 0");
   require(turn_in_place_yaw > 0 && turn_in_place_yaw < M_PI, "turn_in_place_yaw must be in (0, pi)");
+  require(turn_in_place_exit_yaw > 0 && turn_in_place_exit_yaw <= turn_in_place_yaw,
+          "turn_in_place_exit_yaw must be in (0, turn_in_place_yaw]");
   require(goal_tolerance > 0, "goal_tolerance must be > 0");
   require(aisle_end_zone >= 0, "aisle_end_zone must be >= 0");
   require(vision_lateral_std > 0, "vision_lateral_std must be > 0");
@@ -140,6 +147,8 @@ void Navigator::setRoute(const std::vector<RouteLeg>& route) {
   next_stop_ = 0;
   dwell_until_ = -1;
   last_along_ = 0;
+  last_laser_stamp_ = -1;
+  turning_ = false;
   fusion_.reset();
 }
 
@@ -194,7 +203,16 @@ NavOutput Navigator::step(double now, double dt) {
       ls.reliability = laser_.reliability;
     }
     ls.stamp = laser_.stamp;
-    last_along_ = lr.along;
+    // Progress from the laser only while it is usable (laser_only: always, it is that
+    // baseline's only source): a lost filter's along-track runs off. In mixed_house a
+    // vision_only robot declared the waterlogged aisle done 1.9 m before its end.
+    // Only a new pose sets it: within the stale timeout an old pose would hold the progress
+    // back (0.2 m at 0.4 m/s and 0.5 s) while the robot moves on.
+    if ((P.mode == FusionMode::LaserOnly || ls.reliability >= P.min_reliability) && laser_.stamp != last_laser_stamp_)
+      last_along_ = lr.along;
+    else
+      last_along_ += cmd_.v() * dt;
+    last_laser_stamp_ = laser_.stamp;
   } else {
     last_along_ += cmd_.v() * dt;  // dead reckoning of the progress until the laser returns
   }
@@ -211,6 +229,7 @@ NavOutput Navigator::step(double now, double dt) {
     ++leg_;
     next_stop_ = 0;
     last_along_ = 0;
+    last_laser_stamp_ = -1;  // the next step takes the progress on the new leg from the laser
     fusion_.reset();
     out.leg = leg_;
     if (done()) return finish(0, 0, NavPhase::Done, "route complete");
@@ -222,8 +241,30 @@ NavOutput Navigator::step(double now, double dt) {
   // standing at the start whose first laser pose lands a centimetre behind it must still
   // see (with `>= 0` a vision_only robot waited there forever, depending on the seed).
   const bool in_aisle = leg.kind == RouteLeg::Kind::Aisle && last_along_ >= -P.lookahead;
-  if (in_aisle && vision_.valid) {
-    const int k = static_cast<int>(leg.line);
+  // On a transit that leads straight into the next aisle the camera already looks down
+  // that aisle: its vision is used whenever valid. Driven on the laser alone, the robot
+  // entered the waterlogged aisle 2 of mixed_house 0.26 m off its line and the first
+  // metres of the aisle were spent correcting (the largest error of that scenario, in
+  // every mode).
+  const RouteLeg* approach = nullptr;
+  if (leg.kind == RouteLeg::Kind::Transit && leg_ + 1 < static_cast<int>(route_.size()) &&
+      route_[leg_ + 1].kind == RouteLeg::Kind::Aisle) {
+    const PathSegment np = legPath(route_[leg_ + 1], P.nav_fraction);
+    const double dir = std::atan2(path.y1 - path.y0, path.x1 - path.x0);
+    const double ndir = std::atan2(np.y1 - np.y0, np.x1 - np.x0);
+    const bool collinear = std::abs(wrapAngle(dir - ndir)) < kApproachMaxAngle &&
+                           std::hypot(np.x0 - path.x1, np.y0 - path.y1) < kApproachMaxGap;
+    // Only once the camera looks down the aisle (by the laser's heading): right after a
+    // corner it still faces the cross aisle, and what it took for aisle edges there
+    // (mixed_house: R = 0.4, yaw -0.19 while facing 90 degrees off) kept the robot from
+    // turning.
+    const bool facing = ls.valid && std::abs(wrapAngle(laser_.yaw - dir)) < kApproachMaxHeading;
+    if (collinear && facing) approach = &route_[leg_ + 1];
+  }
+  const RouteLeg* seen = in_aisle ? &leg : approach;
+  out.approach = approach != nullptr;
+  if (seen != nullptr && vision_.valid) {
+    const int k = static_cast<int>(seen->line);
     vs.valid = true;
     vs.yaw = vision_.yaw[k];
     vs.lateral = vision_.lateral[k];
@@ -242,7 +283,10 @@ NavOutput Navigator::step(double now, double dt) {
   // the aisle): then the vision, still valid and rated, finishes the aisle rather than the
   // robot stopping a metre before its end.
   const bool laser_usable = ls.valid && ls.reliability >= P.min_reliability;
-  if (leg.kind == RouteLeg::Kind::Transit || (last_along_ > len - P.aisle_end_zone && laser_usable))
+  // On the approach to an aisle the vision joins as soon as it sees the aisle (vision_only
+  // steers by it alone then); until it does, the laser drives as on any transit.
+  const bool transit_on_laser = leg.kind == RouteLeg::Kind::Transit && !(approach != nullptr && vs.valid);
+  if (transit_on_laser || (leg.kind == RouteLeg::Kind::Aisle && last_along_ > len - P.aisle_end_zone && laser_usable))
     fp.mode = FusionMode::LaserOnly;
   bool vg = false, lg = false;
   const FusedYaw f = fusion_.step(vs, ls, now, yaw_rate_, fp, &vg, &lg);
@@ -257,8 +301,18 @@ NavOutput Navigator::step(double now, double dt) {
   out.yaw_fused = f.yaw;
   out.lateral_fused = f.lateral;
   out.dominant = f.dominant;
-  if (!f.valid) return finish(0, 0, NavPhase::Stopping, "no usable source: " + f.reason);
-  if (std::abs(f.yaw) > P.turn_in_place_yaw) {
+  if (!f.valid) {
+    turning_ = false;
+    // In the aisle-end zone the vision is expected to end (the aisle ends inside its view);
+    // with the laser unusable too, the robot drives the rest of the zone straight on its
+    // odometry (progress by dead reckoning) instead of stopping short of the aisle's end.
+    // At most aisle_end_zone metres blind, and never on a transit.
+    if (P.end_zone_dead_reckoning && leg.kind == RouteLeg::Kind::Aisle && last_along_ > len - P.aisle_end_zone)
+      return finish(0.5 * P.max_vel_x, 0, NavPhase::Following, "aisle end: no usable source, odometry to the end (half speed)");
+    return finish(0, 0, NavPhase::Stopping, "no usable source: " + f.reason);
+  }
+  turning_ = std::abs(f.yaw) > (turning_ ? P.turn_in_place_exit_yaw : P.turn_in_place_yaw);
+  if (turning_) {
     const double wt = -std::copysign(P.max_vel_theta * std::min(1.0, std::abs(f.yaw)), f.yaw);
     return finish(0, wt, NavPhase::Turning, "turning towards the path");
   }

@@ -44,6 +44,8 @@ NavigationParams paramsFromConfig(const FusionConfig& c) {
   p.acc_lim_theta = c.acc_lim_theta;
   p.steer_gain = c.steer_gain;
   p.turn_in_place_yaw = c.turn_in_place_yaw;
+  p.turn_in_place_exit_yaw = c.turn_in_place_exit_yaw;
+  p.end_zone_dead_reckoning = c.end_zone_dead_reckoning;
   p.goal_tolerance = c.goal_tolerance;
   p.aisle_end_zone = c.aisle_end_zone;
   p.laser_ct_std_min = c.laser_ct_std_min;

@@ -316,6 +316,292 @@ TEST(Navigation, VisionFinishesTheAisleWhenTheLaserIsUnusableInTheEndZone) {
   EXPECT_NEAR(r.y, 0.2, 0.02);
 }
 
+// A transit that ends at the start of the next aisle's line and points along it: the
+// camera looks down that aisle, its vision steers (the laser, 0.25 m off here, would bring
+// the robot into the aisle off its line). In laser_only the laser alone drives.
+struct ApproachCase {
+  FusionMode mode;
+  bool vision_expected;
+};
+class Approach : public ::testing::TestWithParam<ApproachCase> {};
+
+TEST_P(Approach, VisionOfTheNextAisleOnAStraightTransitIntoIt) {
+  NavigationParams p;
+  p.mode = GetParam().mode;
+  p.precision_weighting = false;  // shares by reliability alone: 0.9 / 0.9
+  RouteLeg transit;
+  transit.kind = RouteLeg::Kind::Transit;
+  transit.x0 = -4;
+  transit.x1 = 0;
+  transit.y0 = transit.y1 = 0.2;  // ends at the start of aisle(20)'s left line (y = 0.6 - 0.4)
+  Navigator nav(p, {transit, aisle(20)});
+  Robot r;
+  r.x = -4;
+  r.y = 0.2;
+  const double dt = 0.05;
+  int transit_steps = 0, approach_steps = 0, vision_steps = 0;
+  double y_at_aisle = NAN;
+  for (int i = 0; i < 400 && !nav.done(); ++i) {
+    const double t = i * dt;
+    // The vision sees the aisle (exact, for aisle(20)); the laser is 0.25 m off: it says
+    // the robot is 0.25 m further right than it is.
+    VisionInput v;
+    v.valid = true;
+    v.stamp = t;
+    for (int k = 0; k < 2; ++k) {
+      RouteLeg lk = aisle(20);
+      lk.line = static_cast<NavLine>(k);
+      const LaserYawResult y = laserYaw(r.x, r.y, r.yaw, legPath(lk, p.nav_fraction), p.lookahead);
+      v.yaw[k] = y.yaw;
+      v.lateral[k] = y.cross_track;
+    }
+    v.reliability = v.reliability_paper = 0.9;
+    nav.setVision(v);
+    LaserInput l;
+    l.valid = true;
+    l.stamp = t;
+    l.x = r.x;
+    l.y = r.y - 0.25;
+    l.yaw = r.yaw;
+    l.reliability = l.reliability_paper = 0.9;
+    nav.setLaser(l);
+    const int leg = nav.leg();
+    const NavOutput o = nav.step(t, dt);
+    if (leg == 0 && o.leg == 0) {  // not the step that finishes the transit
+      ++transit_steps;
+      approach_steps += o.approach;
+      vision_steps += o.weight_vision > 0;
+    } else if (leg == 1 && std::isnan(y_at_aisle)) {
+      y_at_aisle = r.y;
+    }
+    r.move(o.v, o.w, dt);
+  }
+  EXPECT_GT(transit_steps, 100);
+  EXPECT_EQ(approach_steps, transit_steps);
+  EXPECT_EQ(vision_steps, GetParam().vision_expected ? transit_steps : 0);
+  ASSERT_FALSE(std::isnan(y_at_aisle));
+  // The laser alone pulls the robot 0.25 m towards +y on the 4 m transit (to 0.45); the
+  // vision alone keeps it on its line; fusion with equal shares ends in between.
+  if (GetParam().mode == FusionMode::LaserOnly) {
+    EXPECT_GT(y_at_aisle, 0.2 + 0.18);
+  } else if (GetParam().mode == FusionMode::VisionOnly) {
+    EXPECT_NEAR(y_at_aisle, 0.2, 0.02);
+  } else {
+    EXPECT_GT(y_at_aisle, 0.2 + 0.05);
+    EXPECT_LT(y_at_aisle, 0.2 + 0.18);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Modes, Approach,
+                         ::testing::Values(ApproachCase{FusionMode::Fusion, true},
+                                           ApproachCase{FusionMode::VisionOnly, true},
+                                           ApproachCase{FusionMode::LaserOnly, false}));
+
+// Right after the corner onto the approach the camera still faces the cross aisle; what it
+// takes for aisle edges there (valid, but nonsense) must not steer: the approach vision
+// waits until the robot faces along the aisle.
+TEST(Navigation, ApproachVisionWaitsUntilTheRobotFacesTheAisle) {
+  NavigationParams p;
+  RouteLeg t1, t2;
+  t1.kind = t2.kind = RouteLeg::Kind::Transit;
+  t1.x0 = t1.x1 = -3;
+  t1.y0 = -3;
+  t1.y1 = 0.2;
+  t2.x0 = -3;
+  t2.x1 = 0;
+  t2.y0 = t2.y1 = 0.2;
+  Navigator nav(p, {t1, t2, aisle(20)});
+  Robot r;
+  r.x = -3;
+  r.y = -3;
+  r.yaw = M_PI / 2;
+  const double dt = 0.05;
+  int facing_away = 0, used_facing_away = 0, turning = 0, used_facing = 0;
+  double y_at_aisle = NAN;
+  for (int i = 0; i < 1200 && !nav.done(); ++i) {
+    const double t = i * dt;
+    feed(nav, r, t, false, true);
+    VisionInput v;
+    v.valid = true;
+    v.stamp = t;
+    if (std::abs(r.yaw) > 0.5) {
+      v.yaw = {{-0.19, -0.19}};  // the cross aisle's clutter, seen as an aisle
+      v.reliability = v.reliability_paper = 0.4;
+    } else {
+      for (int k = 0; k < 2; ++k) {
+        RouteLeg lk = aisle(20);
+        lk.line = static_cast<NavLine>(k);
+        const LaserYawResult y = laserYaw(r.x, r.y, r.yaw, legPath(lk, p.nav_fraction), p.lookahead);
+        v.yaw[k] = y.yaw;
+        v.lateral[k] = y.cross_track;
+      }
+      v.reliability = v.reliability_paper = 0.9;
+    }
+    nav.setVision(v);
+    const int leg = nav.leg();
+    const NavOutput o = nav.step(t, dt);
+    if (leg == 1 && o.leg == 1) {
+      turning += o.phase == NavPhase::Turning;
+      if (std::abs(r.yaw) > 25 * kDeg) {
+        ++facing_away;
+        used_facing_away += o.weight_vision > 0;
+      } else {
+        used_facing += o.weight_vision > 0;
+      }
+    }
+    if (leg == 2 && std::isnan(y_at_aisle)) y_at_aisle = r.y;
+    r.move(o.v, o.w, dt);
+  }
+  EXPECT_GT(turning, 10);
+  EXPECT_GT(facing_away, 10);
+  EXPECT_EQ(used_facing_away, 0);
+  EXPECT_GT(used_facing, 10);
+  EXPECT_NEAR(y_at_aisle, 0.2, 0.05);
+}
+
+// A transit that does not lead along the next aisle (it joins it at a right angle) never
+// uses the vision, also in its last look-ahead.
+TEST(Navigation, NoApproachVisionOnATransitAtAnAngle) {
+  NavigationParams p;
+  RouteLeg transit;
+  transit.kind = RouteLeg::Kind::Transit;
+  transit.x0 = 0;
+  transit.y0 = -4;
+  transit.x1 = 0;
+  transit.y1 = 0.2;
+  Navigator nav(p, {transit, aisle(20)});
+  Robot r;
+  r.y = -4;
+  r.yaw = M_PI / 2;
+  const double dt = 0.05;
+  int approach_steps = 0, vision_steps = 0, transit_steps = 0;
+  for (int i = 0; i < 400 && nav.leg() == 0; ++i) {
+    const double t = i * dt;
+    feed(nav, r, t);
+    const NavOutput o = nav.step(t, dt);
+    ++transit_steps;
+    approach_steps += o.approach;
+    vision_steps += o.weight_vision > 0;
+    r.move(o.v, o.w, dt);
+  }
+  EXPECT_GT(transit_steps, 50);
+  EXPECT_EQ(approach_steps, 0);
+  EXPECT_EQ(vision_steps, 0);
+}
+
+// A right-angle corner from a transit into an aisle: the turn in place goes on until the
+// heading error is below turn_in_place_exit_yaw, so the robot enters the aisle on its line.
+// (Leaving the turn at turn_in_place_yaw, 0.8 rad, pure pursuit drove the rest of the
+// corner as an arc of radius lookahead / (2 sin yaw) = 1.1 m and overshot the line by
+// ~0.2 m.)
+TEST(Navigation, TurnInPlaceEndsNearTheNewHeadingSoTheCornerDoesNotOvershoot) {
+  NavigationParams p;
+  p.mode = FusionMode::LaserOnly;
+  RouteLeg transit;
+  transit.kind = RouteLeg::Kind::Transit;
+  transit.x0 = 0;
+  transit.y0 = -4;
+  transit.x1 = 0;
+  transit.y1 = 0.2;
+  Navigator nav(p, {transit, aisle(20)});
+  Robot r;
+  r.y = -4;
+  r.yaw = M_PI / 2;
+  const double dt = 0.05;
+  double max_y = -1e9, min_turn_exit = 1e9;
+  bool was_turning = false;
+  for (int i = 0; i < 1200 && !nav.done(); ++i) {
+    const double t = i * dt;
+    feed(nav, r, t);
+    const NavOutput o = nav.step(t, dt);
+    if (nav.leg() == 1) {
+      if (was_turning && o.phase != NavPhase::Turning) min_turn_exit = std::min(min_turn_exit, std::abs(o.yaw_fused));
+      was_turning = o.phase == NavPhase::Turning;
+      if (r.x < 5) max_y = std::max(max_y, r.y);
+    }
+    r.move(o.v, o.w, dt);
+  }
+  ASSERT_LT(min_turn_exit, 1e9) << "never turned in place";
+  EXPECT_LE(min_turn_exit, p.turn_in_place_exit_yaw + 0.02);
+  // The line is y = 0.2; the corner itself overshoots by the stopping distance after the
+  // goal tolerance (v^2 / 2a - 0.15 = 0.01 m) and the turn's own drift.
+  EXPECT_LT(max_y, 0.2 + 0.08);
+}
+
+// The laser is lost (reliability 0) and its pose runs 2 m ahead of the robot: the progress
+// along the aisle must not come from it, or the robot declares the aisle done 2 m short.
+TEST(Navigation, ProgressIsNotTakenFromAnUnusableLaser) {
+  for (const FusionMode mode : {FusionMode::Fusion, FusionMode::VisionOnly}) {
+    NavigationParams p;
+    p.mode = mode;
+    Navigator nav(p, {aisle(8)});
+    Robot r;
+    r.y = 0.2;
+    const double dt = 0.05;
+    int i = 0;
+    for (; i < 1000 && !nav.done(); ++i) {
+      const double t = i * dt;
+      feed(nav, r, t, true, false);
+      LaserInput l;
+      l.valid = true;
+      l.stamp = t;
+      l.x = r.x + 2.0;
+      l.y = r.y;
+      l.yaw = r.yaw;
+      l.reliability = l.reliability_paper = 0.0;
+      nav.setLaser(l);
+      const NavOutput o = nav.step(t, dt);
+      r.move(o.v, o.w, dt);
+    }
+    ASSERT_TRUE(nav.done()) << "mode " << static_cast<int>(mode);
+    // Dead reckoning by the commanded speed on an exact robot: within the goal tolerance.
+    EXPECT_NEAR(r.x, 8.0 - p.goal_tolerance, 0.05) << "mode " << static_cast<int>(mode);
+  }
+}
+
+// In the aisle-end zone the vision ends by design; with the laser unusable as well the
+// robot drives the rest of the zone straight on odometry (half speed) and finishes the
+// aisle. Before the zone, or with end_zone_dead_reckoning off, it stops.
+TEST(Navigation, BothSourcesGoneInTheAisleEndZoneDrivesToTheEndOnOdometry) {
+  for (const bool dead_reckoning : {true, false}) {
+    for (const double cut_at : {8.0 - 0.6, 8.0 - 2.0}) {
+      NavigationParams p;
+      p.end_zone_dead_reckoning = dead_reckoning;
+      Navigator nav(p, {aisle(8)});
+      Robot r;
+      r.y = 0.2;
+      const double dt = 0.05;
+      NavOutput o;
+      bool blind = false;
+      double max_blind_v = 0;
+      for (int i = 0; i < 1000 && !nav.done(); ++i) {
+        const double t = i * dt;
+        if (r.x < cut_at) {
+          feed(nav, r, t);
+        } else {
+          blind = true;
+        }
+        o = nav.step(t, dt);
+        if (blind && t > 0) max_blind_v = std::max(max_blind_v, o.v);
+        r.move(o.v, o.w, dt);
+      }
+      const std::string what = std::string(dead_reckoning ? "on" : "off") + ", cut at " + std::to_string(cut_at);
+      ASSERT_TRUE(blind) << what;
+      if (dead_reckoning && cut_at > 8.0 - p.aisle_end_zone) {
+        EXPECT_TRUE(nav.done()) << what;
+        EXPECT_NEAR(r.x, 8.0 - p.goal_tolerance, 0.05) << what;
+        EXPECT_NEAR(r.y, 0.2, 0.01) << what;  // straight on
+        EXPECT_LE(max_blind_v, p.max_vel_x + 1e-9) << what;
+      } else {
+        EXPECT_FALSE(nav.done()) << what;
+        EXPECT_EQ(o.phase, NavPhase::Stopping) << what;
+        EXPECT_EQ(o.v, 0.0) << what;
+        EXPECT_LT(r.x, 8.0 - p.goal_tolerance) << what;
+      }
+    }
+  }
+}
+
 TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   NavigationParams p;
   RouteLeg a1 = aisle(8);

@@ -18,6 +18,10 @@ from composite_nav import _core
 from composite_nav.sim import Simulator, load_scenario
 from composite_nav.tools import metrics
 
+# m: a run has finished when the navigator says so and the robot (ground truth) stands
+# within this of the end of the route's last aisle (goal_tolerance 0.15 + the stopping run).
+END_TOLERANCE = 0.3
+
 MODES = {"fusion": _core.FusionMode.Fusion, "vision_only": _core.FusionMode.VisionOnly,
          "laser_only": _core.FusionMode.LaserOnly}
 
@@ -238,4 +242,10 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
          "ang_rmse_rad": metrics.rmse(ang[sel]), "samples": int(sel.sum()), "duration_s": float(a[-1, 0]),
          "stopped_fraction": float(np.mean(np.abs(a[sel, 4]) < 0.02)) if sel.any() else float("nan"),
          "collisions": int(s.collisions)}
-    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, bool(nav.done))
+    # Finished means at the end of the route on the ground truth, not only by the
+    # navigator's own progress estimate (which a lost laser once ran 1.9 m ahead of).
+    last = np.where(log["leg"] == aisle_index[-1])[0]
+    end_len = metrics.line_length(np.array([route[-1].start, route[-1].end], dtype=float))
+    m["end_short_m"] = float(end_len - along[last[-1]]) if len(last) else float("nan")
+    finished = bool(nav.done) and np.isfinite(m["end_short_m"]) and m["end_short_m"] <= END_TOLERANCE
+    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, finished)
