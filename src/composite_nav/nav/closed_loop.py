@@ -54,7 +54,8 @@ class RunResult:
     log: Dict[str, np.ndarray]
     metrics: Dict[str, float]
     line: np.ndarray      # (2, 2) expected line
-    finished: bool
+    finished: bool        # route done by the navigator AND within END_TOLERANCE of its end (ground truth)
+    route_done: bool = False  # the navigator's own word (its progress estimate), whatever the truth
 
 
 def nav_params(mode: str, variant: str, overrides: Optional[Dict[str, float]] = None):
@@ -248,4 +249,4 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     end_len = metrics.line_length(np.array([route[-1].start, route[-1].end], dtype=float))
     m["end_short_m"] = float(end_len - along[last[-1]]) if len(last) else float("nan")
     finished = bool(nav.done) and np.isfinite(m["end_short_m"]) and m["end_short_m"] <= END_TOLERANCE
-    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, finished)
+    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, finished, bool(nav.done))
