@@ -181,8 +181,10 @@ NavOutput Navigator::step(double now, double dt) {
   out.laser_outside_aisle = laser_outside;
 
   YawSample ls;
+  double laser_along = 0;
   if (laser_fresh && !laser_outside) {
     const LaserYawResult lr = laserYaw(laser_.x, laser_.y, laser_.yaw, path, P.lookahead);
+    laser_along = lr.along;
     ls.valid = true;
     ls.yaw = lr.yaw;
     ls.lateral = lr.cross_track;
@@ -203,19 +205,19 @@ NavOutput Navigator::step(double now, double dt) {
       ls.reliability = laser_.reliability;
     }
     ls.stamp = laser_.stamp;
-    // Progress from the laser only while it is usable (laser_only: always, it is that
-    // baseline's only source): a lost filter's along-track runs off. In mixed_house a
-    // vision_only robot declared the waterlogged aisle done 1.9 m before its end.
-    // Only a new pose sets it: within the stale timeout an old pose would hold the progress
-    // back (0.2 m at 0.4 m/s and 0.5 s) while the robot moves on.
-    if ((P.mode == FusionMode::LaserOnly || ls.reliability >= P.min_reliability) && laser_.stamp != last_laser_stamp_)
-      last_along_ = lr.along;
-    else
-      last_along_ += cmd_.v() * dt;
-    last_laser_stamp_ = laser_.stamp;
-  } else {
-    last_along_ += cmd_.v() * dt;  // dead reckoning of the progress until the laser returns
   }
+  const bool laser_usable = ls.valid && ls.reliability >= P.min_reliability;
+  // Progress from a new laser pose while the laser is usable (laser_only: whenever it is
+  // valid, it is that baseline's only source), dead reckoning otherwise. A lost filter's
+  // along-track runs off: in mixed_house a vision_only robot declared the waterlogged aisle
+  // done 1.9 m before its end. Within the stale timeout an old pose would hold the progress
+  // back (0.2 m at 0.4 m/s and 0.5 s) while the robot moves on.
+  const bool new_pose = ls.valid && laser_.stamp != last_laser_stamp_;
+  if (new_pose && (P.mode == FusionMode::LaserOnly || laser_usable))
+    last_along_ = laser_along;
+  else
+    last_along_ += cmd_.v() * dt;
+  if (ls.valid) last_laser_stamp_ = laser_.stamp;
   out.along = last_along_;
   out.yaw_laser = ls.yaw;
 
@@ -282,7 +284,6 @@ NavOutput Navigator::step(double now, double dt) {
   // In the aisle-end zone too, unless the laser is unusable there (lost in water, outside
   // the aisle): then the vision, still valid and rated, finishes the aisle rather than the
   // robot stopping a metre before its end.
-  const bool laser_usable = ls.valid && ls.reliability >= P.min_reliability;
   // On the approach to an aisle the vision joins as soon as it sees the aisle (vision_only
   // steers by it alone then); until it does, the laser drives as on any transit.
   const bool transit_on_laser = leg.kind == RouteLeg::Kind::Transit && !(approach != nullptr && vs.valid);

@@ -32,34 +32,50 @@ RouteLeg aisle(double length = 20.0, NavLine line = NavLine::Left) {
   return l;
 }
 
+RouteLeg transit(double x0, double y0, double x1, double y1) {
+  RouteLeg l;
+  l.kind = RouteLeg::Kind::Transit;
+  l.x0 = x0;
+  l.y0 = y0;
+  l.x1 = x1;
+  l.y1 = y1;
+  return l;
+}
+
+// The exact vision of aisle `seen` (both navigation lines) from the robot's true pose.
+VisionInput exactVision(const Robot& r, const RouteLeg& seen, const NavigationParams& p, double t,
+                        double reliability = 0.9) {
+  VisionInput v;
+  v.valid = true;
+  v.stamp = t;
+  for (int k = 0; k < 2; ++k) {
+    RouteLeg lk = seen;
+    lk.line = static_cast<NavLine>(k);
+    const LaserYawResult y = laserYaw(r.x, r.y, r.yaw, legPath(lk, p.nav_fraction), p.lookahead);
+    v.yaw[k] = y.yaw;
+    v.lateral[k] = y.cross_track;
+  }
+  v.reliability = v.reliability_paper = reliability;
+  return v;
+}
+
+// A laser pose (x, y, yaw) at time t with both reliabilities set to `reliability`.
+LaserInput laserAt(double x, double y, double yaw, double t, double reliability = 0.9) {
+  LaserInput l;
+  l.valid = true;
+  l.stamp = t;
+  l.x = x;
+  l.y = y;
+  l.yaw = yaw;
+  l.reliability = l.reliability_paper = reliability;
+  return l;
+}
+
 // Exact sensors for the robot's true pose.
 void feed(Navigator& nav, const Robot& r, double t, bool vision_ok = true, bool laser_ok = true) {
   const RouteLeg& leg = nav.route()[std::min<size_t>(nav.leg(), nav.route().size() - 1)];
-  const NavigationParams& p = nav.params();
-  if (vision_ok) {
-    VisionInput v;
-    v.valid = true;
-    v.stamp = t;
-    for (int k = 0; k < 2; ++k) {
-      RouteLeg lk = leg;
-      lk.line = static_cast<NavLine>(k);
-      const LaserYawResult y = laserYaw(r.x, r.y, r.yaw, legPath(lk, p.nav_fraction), p.lookahead);
-      v.yaw[k] = y.yaw;
-      v.lateral[k] = y.cross_track;
-    }
-    v.reliability = v.reliability_paper = 0.9;
-    nav.setVision(v);
-  }
-  if (laser_ok) {
-    LaserInput l;
-    l.valid = true;
-    l.stamp = t;
-    l.x = r.x;
-    l.y = r.y;
-    l.yaw = r.yaw;
-    l.reliability = l.reliability_paper = 0.9;
-    nav.setLaser(l);
-  }
+  if (vision_ok) nav.setVision(exactVision(r, leg, nav.params(), t));
+  if (laser_ok) nav.setLaser(laserAt(r.x, r.y, r.yaw, t));
 }
 }  // namespace
 
@@ -266,14 +282,7 @@ TEST(Navigation, VisionOnlyStartsWhenTheLaserPutsItJustBeforeTheLeg) {
   NavOutput o;
   for (int i = 0; i < 40; ++i, t += dt) {
     feed(nav, r, t, true, false);
-    LaserInput l;
-    l.valid = true;
-    l.stamp = t;
-    l.x = r.x - 0.01;
-    l.y = r.y;
-    l.yaw = r.yaw;
-    l.reliability = l.reliability_paper = 0.9;
-    nav.setLaser(l);
+    nav.setLaser(laserAt(r.x - 0.01, r.y, r.yaw, t));
     o = nav.step(t, dt);
     r.move(o.v, o.w, dt);
   }
@@ -295,14 +304,7 @@ TEST(Navigation, VisionFinishesTheAisleWhenTheLaserIsUnusableInTheEndZone) {
   bool in_end_zone = false;
   for (int i = 0; i < 600 && !nav.done(); ++i, t += dt) {
     feed(nav, r, t, true, false);
-    LaserInput l;
-    l.valid = true;
-    l.stamp = t;
-    l.x = r.x;
-    l.y = r.y - 2.7;
-    l.yaw = r.yaw;
-    l.reliability = l.reliability_paper = 0.9;
-    nav.setLaser(l);
+    nav.setLaser(laserAt(r.x, r.y - 2.7, r.yaw, t));
     o = nav.step(t, dt);
     if (o.along > 6 - p.aisle_end_zone + 0.1 && !nav.done()) {
       in_end_zone = true;
@@ -329,12 +331,8 @@ TEST_P(Approach, VisionOfTheNextAisleOnAStraightTransitIntoIt) {
   NavigationParams p;
   p.mode = GetParam().mode;
   p.precision_weighting = false;  // shares by reliability alone: 0.9 / 0.9
-  RouteLeg transit;
-  transit.kind = RouteLeg::Kind::Transit;
-  transit.x0 = -4;
-  transit.x1 = 0;
-  transit.y0 = transit.y1 = 0.2;  // ends at the start of aisle(20)'s left line (y = 0.6 - 0.4)
-  Navigator nav(p, {transit, aisle(20)});
+  // The transit ends at the start of aisle(20)'s left line (y = 0.6 - 0.4).
+  Navigator nav(p, {transit(-4, 0.2, 0, 0.2), aisle(20)});
   Robot r;
   r.x = -4;
   r.y = 0.2;
@@ -345,26 +343,8 @@ TEST_P(Approach, VisionOfTheNextAisleOnAStraightTransitIntoIt) {
     const double t = i * dt;
     // The vision sees the aisle (exact, for aisle(20)); the laser is 0.25 m off: it says
     // the robot is 0.25 m further right than it is.
-    VisionInput v;
-    v.valid = true;
-    v.stamp = t;
-    for (int k = 0; k < 2; ++k) {
-      RouteLeg lk = aisle(20);
-      lk.line = static_cast<NavLine>(k);
-      const LaserYawResult y = laserYaw(r.x, r.y, r.yaw, legPath(lk, p.nav_fraction), p.lookahead);
-      v.yaw[k] = y.yaw;
-      v.lateral[k] = y.cross_track;
-    }
-    v.reliability = v.reliability_paper = 0.9;
-    nav.setVision(v);
-    LaserInput l;
-    l.valid = true;
-    l.stamp = t;
-    l.x = r.x;
-    l.y = r.y - 0.25;
-    l.yaw = r.yaw;
-    l.reliability = l.reliability_paper = 0.9;
-    nav.setLaser(l);
+    nav.setVision(exactVision(r, aisle(20), p, t));
+    nav.setLaser(laserAt(r.x, r.y - 0.25, r.yaw, t));
     const int leg = nav.leg();
     const NavOutput o = nav.step(t, dt);
     if (leg == 0 && o.leg == 0) {  // not the step that finishes the transit
@@ -402,15 +382,7 @@ INSTANTIATE_TEST_SUITE_P(Modes, Approach,
 // waits until the robot faces along the aisle.
 TEST(Navigation, ApproachVisionWaitsUntilTheRobotFacesTheAisle) {
   NavigationParams p;
-  RouteLeg t1, t2;
-  t1.kind = t2.kind = RouteLeg::Kind::Transit;
-  t1.x0 = t1.x1 = -3;
-  t1.y0 = -3;
-  t1.y1 = 0.2;
-  t2.x0 = -3;
-  t2.x1 = 0;
-  t2.y0 = t2.y1 = 0.2;
-  Navigator nav(p, {t1, t2, aisle(20)});
+  Navigator nav(p, {transit(-3, -3, -3, 0.2), transit(-3, 0.2, 0, 0.2), aisle(20)});
   Robot r;
   r.x = -3;
   r.y = -3;
@@ -421,21 +393,11 @@ TEST(Navigation, ApproachVisionWaitsUntilTheRobotFacesTheAisle) {
   for (int i = 0; i < 1200 && !nav.done(); ++i) {
     const double t = i * dt;
     feed(nav, r, t, false, true);
-    VisionInput v;
-    v.valid = true;
-    v.stamp = t;
+    VisionInput v = exactVision(r, aisle(20), p, t);
     if (std::abs(r.yaw) > 0.5) {
       v.yaw = {{-0.19, -0.19}};  // the cross aisle's clutter, seen as an aisle
+      v.lateral = {{0, 0}};
       v.reliability = v.reliability_paper = 0.4;
-    } else {
-      for (int k = 0; k < 2; ++k) {
-        RouteLeg lk = aisle(20);
-        lk.line = static_cast<NavLine>(k);
-        const LaserYawResult y = laserYaw(r.x, r.y, r.yaw, legPath(lk, p.nav_fraction), p.lookahead);
-        v.yaw[k] = y.yaw;
-        v.lateral[k] = y.cross_track;
-      }
-      v.reliability = v.reliability_paper = 0.9;
     }
     nav.setVision(v);
     const int leg = nav.leg();
@@ -463,13 +425,7 @@ TEST(Navigation, ApproachVisionWaitsUntilTheRobotFacesTheAisle) {
 // uses the vision, also in its last look-ahead.
 TEST(Navigation, NoApproachVisionOnATransitAtAnAngle) {
   NavigationParams p;
-  RouteLeg transit;
-  transit.kind = RouteLeg::Kind::Transit;
-  transit.x0 = 0;
-  transit.y0 = -4;
-  transit.x1 = 0;
-  transit.y1 = 0.2;
-  Navigator nav(p, {transit, aisle(20)});
+  Navigator nav(p, {transit(0, -4, 0, 0.2), aisle(20)});
   Robot r;
   r.y = -4;
   r.yaw = M_PI / 2;
@@ -497,13 +453,7 @@ TEST(Navigation, NoApproachVisionOnATransitAtAnAngle) {
 TEST(Navigation, TurnInPlaceEndsNearTheNewHeadingSoTheCornerDoesNotOvershoot) {
   NavigationParams p;
   p.mode = FusionMode::LaserOnly;
-  RouteLeg transit;
-  transit.kind = RouteLeg::Kind::Transit;
-  transit.x0 = 0;
-  transit.y0 = -4;
-  transit.x1 = 0;
-  transit.y1 = 0.2;
-  Navigator nav(p, {transit, aisle(20)});
+  Navigator nav(p, {transit(0, -4, 0, 0.2), aisle(20)});
   Robot r;
   r.y = -4;
   r.yaw = M_PI / 2;
@@ -542,14 +492,7 @@ TEST(Navigation, ProgressIsNotTakenFromAnUnusableLaser) {
     for (; i < 1000 && !nav.done(); ++i) {
       const double t = i * dt;
       feed(nav, r, t, true, false);
-      LaserInput l;
-      l.valid = true;
-      l.stamp = t;
-      l.x = r.x + 2.0;
-      l.y = r.y;
-      l.yaw = r.yaw;
-      l.reliability = l.reliability_paper = 0.0;
-      nav.setLaser(l);
+      nav.setLaser(laserAt(r.x + 2.0, r.y, r.yaw, t, 0.0));
       const NavOutput o = nav.step(t, dt);
       r.move(o.v, o.w, dt);
     }
@@ -606,12 +549,6 @@ TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   NavigationParams p;
   RouteLeg a1 = aisle(8);
   a1.stops = {{4.0, 2.0}};
-  RouteLeg transit;
-  transit.kind = RouteLeg::Kind::Transit;
-  transit.x0 = 8;
-  transit.y0 = 0.2;
-  transit.x1 = 8;
-  transit.y1 = 3.2;
   RouteLeg a2;
   a2.x0 = 8;
   a2.y0 = 3.0;
@@ -619,7 +556,7 @@ TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   a2.y1 = 3.0;
   a2.width = 1.2;
   a2.line = NavLine::Right;
-  Navigator nav(p, {a1, transit, a2});
+  Navigator nav(p, {a1, transit(8, 0.2, 8, 3.2), a2});
   Robot r;
   r.y = 0.2;
   const double dt = 0.05;
