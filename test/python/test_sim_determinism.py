@@ -73,3 +73,30 @@ def test_mixed_house_route_through_the_cross_aisle():
         assert st.t < 200
     end = sc.route[-1].end
     assert math.hypot(last.gt_pose[0] - end[0], last.gt_pose[1] - end[1]) < 0.3
+
+
+def test_wet_yaw_disturbance_draws_do_not_depend_on_the_wet_history():
+    """Step k of a seed gets the same disturbance draw whatever floor the robot was on.
+
+    Two closed-loop runs of one seed in different modes spend different times on dry floor;
+    if the wet-floor disturbance drew only while wet, the later run would meet a shifted
+    stream and the mode comparison would compare realisations instead of modes.
+    """
+    from composite_nav.sim.params import RobotParams
+    from composite_nav.sim.robot import DiffDrive
+
+    p = RobotParams(wet_yaw_disturbance=0.05)
+    n = 60
+    a = DiffDrive(p, np.random.default_rng(7))
+    b = DiffDrive(p, np.random.default_rng(7))
+    for k in range(n):
+        a.step(0.4, 0.0, 0.02, wet=k >= 10)  # wet after 10 dry steps
+        b.step(0.4, 0.0, 0.02, wet=k >= 35)  # wet after 35 dry steps
+    # Both consumed the same number of draws: the next draws coincide.
+    assert a.rng.standard_normal() == b.rng.standard_normal()
+    # And the wet stretch did disturb the yaw (the draws are used, not just discarded).
+    assert abs(a.pose[2]) > 1e-4 and abs(a.pose[2] - b.pose[2]) > 1e-5
+    c = DiffDrive(RobotParams(wet_yaw_disturbance=0.0), np.random.default_rng(7))
+    for k in range(n):
+        c.step(0.4, 0.0, 0.02, wet=True)
+    assert c.pose[2] == 0.0

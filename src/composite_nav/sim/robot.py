@@ -59,10 +59,14 @@ class DiffDrive:
         dw = min(max(wc - self.w, -p.max_w_acc * dt), p.max_w_acc * dt)
         self.v += dv
         self.w += dw
-        # slow random-walk yaw disturbance on water (decays on dry floor)
+        # slow random-walk yaw disturbance on water (decays on dry floor). The sample is drawn
+        # at every step, wet or not, so step k gets the same draw whatever the trajectory: two
+        # runs of one seed in different modes then meet the same disturbance at the same time
+        # instead of a stream shifted by the time each spent on dry floor (which made the
+        # mode comparison in mixed_house's waterlogged aisle a comparison of realisations).
+        n = float(self.rng.standard_normal())
         if wet and p.wet_yaw_disturbance > 0:
-            self.wet_dist += -self.wet_dist * dt / 0.5 + p.wet_yaw_disturbance * math.sqrt(2 * dt / 0.5) * float(
-                self.rng.standard_normal())
+            self.wet_dist += -self.wet_dist * dt / 0.5 + p.wet_yaw_disturbance * math.sqrt(2 * dt / 0.5) * n
         else:
             self.wet_dist *= math.exp(-dt / 0.5)
         w_true = self.w + self.wet_dist
