@@ -47,6 +47,11 @@ struct NavigationParams {
   double min_reliability = 0.02;   ///< total weight below which nothing is fused
   bool gating = true;              ///< reject a source far from the prediction and the other source
   double gate_yaw = 0.17;          ///< rad (~10 deg)
+  /// s; history gate (fusion mode, with `gating`): a fused yaw more than gate_yaw from the
+  /// odometry-predicted state is replaced by the prediction for at most this long, then
+  /// accepted (no lock-out). Catches the single-source outlier that the pairwise gate cannot
+  /// (no second source to disagree with). 0 disables it.
+  double gate_max_coast = 0.3;
   double smoothing_tau = 0.15;     ///< s; 0 disables the odometry-predicted smoothing
   double nav_fraction = 1.0 / 3.0;
   double lookahead = 1.5;          ///< m, look-ahead distance of the laser target (eq. 5)
@@ -139,11 +144,15 @@ class YawFusion {
   /** Fuses at `now`; `yaw_rate` (rad/s, odometry or IMU) predicts the state between samples. */
   FusedYaw step(const YawSample& vision, const YawSample& laser, double now, double yaw_rate,
                 const NavigationParams& p, bool* vision_gated, bool* laser_gated);
-  void reset() { have_state_ = false; }
+  void reset() {
+    have_state_ = false;
+    coast_since_ = -1;
+  }
 
  private:
   bool have_state_ = false;
   double state_ = 0, last_t_ = 0;
+  double coast_since_ = -1;  ///< s; start of the current run of history-gated samples, -1 = none
 };
 
 /** Commands with kinematic limits: rate-limited towards a target (v, w). */

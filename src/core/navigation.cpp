@@ -26,6 +26,7 @@ void NavigationParams::validate() const {
   require(stale_timeout > 0, "stale_timeout must be > 0");
   require(min_reliability > 0 && min_reliability < 1, "min_reliability must be in (0, 1)");
   require(gate_yaw > 0, "gate_yaw must be > 0");
+  require(gate_max_coast >= 0, "gate_max_coast must be >= 0");
   require(smoothing_tau >= 0, "smoothing_tau must be >= 0");
   require(nav_fraction > 0 && nav_fraction < 0.5, "nav_fraction must be in (0, 0.5)");
   require(lookahead > 0, "lookahead must be > 0");
@@ -82,6 +83,27 @@ FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, 
     }
   }
   FusedYaw f = fuseYaw(v, l, now, fp);
+  // History gate: the pairwise gate above needs a second source to disagree with. With one
+  // source left (mixed_house's waterlogged aisle: the laser lost, the vision alone) a wrong
+  // edge pick reads 0.3 rad off on every other frame while odometry says the robot has not
+  // turned; steering by it turned the fused yaw 0.15 rad and cost a centimetre of line.
+  // Such a sample is replaced by the prediction, for at most gate_max_coast: a change that
+  // persists is real (or the state is wrong) and is then accepted.
+  if (f.valid && p.gating && p.mode == FusionMode::Fusion && have_state_ && p.gate_max_coast > 0 &&
+      std::abs(wrapAngle(f.yaw - pred)) > p.gate_yaw) {
+    if (coast_since_ < 0) coast_since_ = now;
+    if (now - coast_since_ < p.gate_max_coast) {
+      (f.dominant == Source::Laser ? *laser_gated : *vision_gated) = true;
+      state_ = pred;
+      f.yaw = state_;
+      f.reason = "history_gated";
+      last_t_ = now;
+      return f;
+    }
+  }
+  // Only a sample inside the gate ends a run (an invalid step in between does not restart
+  // the window, or alternating outliers and gaps would lock the source out).
+  if (f.valid && !(have_state_ && std::abs(wrapAngle(f.yaw - pred)) > p.gate_yaw)) coast_since_ = -1;
   if (f.valid) {
     if (p.smoothing_tau > 0 && have_state_ && dt > 0) {
       // First-order smoothing whose prediction follows the robot's own rotation, so it

@@ -35,6 +35,7 @@ NavigationParams paramsFromConfig(const FusionConfig& c) {
   p.min_reliability = c.min_reliability;
   p.gating = c.gating;
   p.gate_yaw = c.gate_yaw;
+  p.gate_max_coast = c.gate_max_coast;
   p.smoothing_tau = c.smoothing_tau;
   p.nav_fraction = c.nav_fraction;
   p.lookahead = c.lookahead;

@@ -39,7 +39,7 @@ void bindControl(py::module_& m) {
   np.def(py::init<>()).def("validate", &NavigationParams::validate);
 #define CN_RW(f) np.def_readwrite(#f, &NavigationParams::f)
   CN_RW(mode); CN_RW(reliability_model); CN_RW(stale_timeout); CN_RW(min_reliability); CN_RW(gating);
-  CN_RW(gate_yaw); CN_RW(smoothing_tau); CN_RW(nav_fraction); CN_RW(lookahead); CN_RW(max_vel_x);
+  CN_RW(gate_yaw); CN_RW(gate_max_coast); CN_RW(smoothing_tau); CN_RW(nav_fraction); CN_RW(lookahead); CN_RW(max_vel_x);
   CN_RW(max_vel_theta); CN_RW(acc_lim_x); CN_RW(acc_lim_theta); CN_RW(steer_gain); CN_RW(turn_in_place_yaw); CN_RW(turn_in_place_exit_yaw); CN_RW(end_zone_dead_reckoning);
   CN_RW(goal_tolerance); CN_RW(aisle_end_zone); CN_RW(laser_ct_std_min); CN_RW(laser_ct_std_max);
   CN_RW(laser_match_min); CN_RW(laser_match_good); CN_RW(precision_weighting); CN_RW(vision_lateral_std);

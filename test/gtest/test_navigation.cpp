@@ -209,6 +209,51 @@ TEST(Navigation, GatingRejectsAnOutlierWhenTheOtherSourceAgrees) {
   EXPECT_NEAR(o.yaw_fused, 12.5 * kDeg, 0.5 * kDeg);
 }
 
+// One source left (the laser lost, as in a waterlogged aisle): a wrong edge pick on every
+// other frame has no second source to disagree with, so only the history (the odometry-
+// predicted state) can reject it. A change that persists beyond gate_max_coast is accepted.
+TEST(Navigation, HistoryGateRejectsASingleSourceSpikeButNotAPersistentChange) {
+  auto run = [](FusionMode mode, int spike_every, int steps, double* max_fused, int* gated, double* last) {
+    NavigationParams p;
+    p.mode = mode;
+    Navigator nav(p, {aisle(40)});
+    Robot r;
+    r.y = 0.2;  // on the left navigation line, facing along it: the true yaw is 0
+    const double dt = 0.05;
+    double t = 0;
+    for (int i = 0; i < 40; ++i, t += dt) {
+      feed(nav, r, t, true, false);
+      nav.step(t, dt);
+    }
+    *max_fused = 0;
+    *gated = 0;
+    for (int i = 0; i < steps; ++i, t += dt) {
+      VisionInput v = exactVision(r, nav.route()[0], p, t);
+      if (i % spike_every == 0) {
+        v.yaw = {{0.3, 0.3}};
+        v.reliability = 0.55;
+      }
+      nav.setVision(v);
+      const NavOutput o = nav.step(t, dt);
+      *max_fused = std::max(*max_fused, std::abs(o.yaw_fused));
+      *gated += o.vision_gated ? 1 : 0;
+      *last = o.yaw_fused;
+    }
+  };
+  double mx, last;
+  int gated;
+  run(FusionMode::Fusion, 2, 20, &mx, &gated, &last);  // 0.3 rad on every other frame
+  EXPECT_LT(mx, 0.02);
+  EXPECT_EQ(gated, 10);
+  run(FusionMode::Fusion, 1, 20, &mx, &gated, &last);  // 0.3 rad for 1 s: accepted after 0.3 s
+  EXPECT_GT(last, 0.25);
+  EXPECT_GE(gated, 5);
+  EXPECT_LE(gated, 7);
+  run(FusionMode::VisionOnly, 2, 20, &mx, &gated, &last);  // the baseline steers by its sensor alone
+  EXPECT_GT(mx, 0.05);
+  EXPECT_EQ(gated, 0);
+}
+
 TEST(Navigation, LaserPoseInsideACageRowIsNotUsed) {
   // The filter jumps 2.7 m sideways (the neighbouring aisle of the same width): that pose
   // lies outside this aisle, so the laser must not steer. Fusion continues on the vision;
