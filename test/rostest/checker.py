@@ -23,9 +23,13 @@ Parameters (private):
                   max_abs_w}]}: in each window (sim s after start, by receive time) the
                  command keeps arriving at >= min_rate Hz and stays within the bounds given
     stop:        {topic (Twist), cut_at, stop_within, until (inf), max_v (0.01), max_abs_w (0.05),
-                  min_ramp_msgs (0)}: from cut_at + stop_within to until every command is below the
-                 bounds; between cut_at and then at least min_ramp_msgs commands lie strictly
-                 between the last speed before the cut and max_v (a ramp, not a step)
+                  min_ramp_msgs (0), judge (command | truth)}: from cut_at + stop_within to until
+                 every command is below the bounds; between cut_at and then at least
+                 min_ramp_msgs commands lie strictly between the last speed before the cut and
+                 max_v (a ramp, not a step). Commands are timed by this node's reception, so
+                 a late callback here can move one past the deadline; judge: truth judges
+                 the speeds on the ground truth's twist instead (the robot's actual speed,
+                 stamped by the clock's owner), and still requires commands to keep coming
     state:       {topic (composite_nav/FusionState), windows: [{from, to, field (reason),
                   contains | equals, min_fraction (1.0)}]}: a field of the fusion output
     reach:       {along_end, by, line_offset (m, expected line = ~line shifted left by this),
@@ -57,14 +61,21 @@ class Truth:
     """Ground-truth buffer with nearest-stamp lookup."""
 
     def __init__(self):
-        self.t, self.pose = [], []
+        self.t, self.pose, self.twist = [], [], []
         self.lock = threading.Lock()
 
     def add(self, msg):
         p = msg.pose.pose
+        tw = msg.twist.twist
         with self.lock:
             self.t.append(msg.header.stamp.to_sec())
             self.pose.append((p.position.x, p.position.y, yaw_of(p.orientation)))
+            self.twist.append((tw.linear.x, tw.angular.z))
+
+    def twists(self):
+        """[(stamp, (v, w))] in arrival order."""
+        with self.lock:
+            return list(zip(self.t, self.twist))
 
     def at(self, t, tol=0.02):
         import bisect
@@ -235,7 +246,7 @@ class Checker(unittest.TestCase):
             elif kind == "cmd_vel":
                 self.check_cmd_vel(c, msgs, t_first)
             elif kind == "stop":
-                self.check_stop(c, msgs, t_first)
+                self.check_stop(c, msgs, t_first, truth)
             elif kind == "state":
                 self.check_state(c, msgs, t_first)
             elif kind == "reach":
@@ -267,21 +278,30 @@ class Checker(unittest.TestCase):
                 self.assertTrue(not ws or max(ws) <= w["max_abs_w"], "|w| above %.3f in [%.1f, %.1f)"
                                 % (w["max_abs_w"], w["from"], w["to"]))
 
-    def check_stop(self, c, msgs, t_first):
+    def check_stop(self, c, msgs, t_first, truth):
         cut, within = c["cut_at"], c["stop_within"]
         max_v, max_w = c.get("max_v", 0.01), c.get("max_abs_w", 0.05)
-        before = [m.linear.x for (t, m) in msgs if t - t_first < cut]
-        ramp = [m.linear.x for (t, m) in msgs if cut <= t - t_first < cut + within]
         until = c.get("until", float("inf"))
-        after = [m for (t, m) in msgs if cut + within <= t - t_first < until]
+        judge = c.get("judge", "command")
+        self.assertIn(judge, ("command", "truth"), "stop: judge must be command or truth")
+        cmds_after = [m for (t, m) in msgs if cut + within <= t - t_first < until]
+        self.assertTrue(cmds_after, "no commands after the stop deadline (cmd_vel must keep coming)")
+        if judge == "truth":
+            speeds = [(t, tw[0], tw[1]) for (t, tw) in truth.twists()]
+        else:
+            speeds = [(t, m.linear.x, m.angular.z) for (t, m) in msgs]
+        before = [v for (t, v, w) in speeds if t - t_first < cut]
+        ramp = [v for (t, v, w) in speeds if cut <= t - t_first < cut + within]
+        after = [(v, w) for (t, v, w) in speeds if cut + within <= t - t_first < until]
         v0 = before[-1] if before else 0.0
         n_ramp = len([v for v in ramp if max_v < abs(v) < abs(v0) - 1e-6])
-        rospy.loginfo("stop %s: v before cut %.3f, %d ramp commands (%d intermediate), %d after, max |v| after %s",
-                      c["topic"], v0, len(ramp), n_ramp, len(after),
-                      max([abs(m.linear.x) for m in after]) if after else None)
-        self.assertTrue(after, "no commands after the stop deadline (cmd_vel must keep coming)")
-        self.assertTrue(all(abs(m.linear.x) <= max_v and abs(m.angular.z) <= max_w for m in after),
-                        "robot not stopped %.1f s after the cut" % within)
+        late = [(round(t - t_first, 3), v) for (t, v, w) in speeds
+                if cut + within <= t - t_first < until and (abs(v) > max_v or abs(w) > max_w)]
+        rospy.loginfo("stop %s (judged on %s): v before cut %.3f, %d ramp samples (%d intermediate), %d after, "
+                      "max |v| after %s, over the bounds after the deadline: %s", c["topic"], judge, v0, len(ramp),
+                      n_ramp, len(after), max([abs(v) for (v, w) in after]) if after else None, late[:5])
+        self.assertTrue(after, "no %s samples after the stop deadline" % judge)
+        self.assertFalse(late, "robot not stopped %.1f s after the cut" % within)
         self.assertGreaterEqual(n_ramp, c.get("min_ramp_msgs", 0), "speed did not ramp down (step to zero?)")
 
     def check_state(self, c, msgs, t_first):
