@@ -89,8 +89,8 @@ FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, 
   // turned; steering by it turned the fused yaw 0.15 rad and cost a centimetre of line.
   // Such a sample is replaced by the prediction, for at most gate_max_coast: a change that
   // persists is real (or the state is wrong) and is then accepted.
-  if (f.valid && p.gating && p.mode == FusionMode::Fusion && have_state_ && p.gate_max_coast > 0 &&
-      std::abs(wrapAngle(f.yaw - pred)) > p.gate_yaw) {
+  const bool outside_gate = f.valid && have_state_ && std::abs(wrapAngle(f.yaw - pred)) > p.gate_yaw;
+  if (outside_gate && p.gating && p.mode == FusionMode::Fusion && p.gate_max_coast > 0) {
     if (coast_since_ < 0) coast_since_ = now;
     if (now - coast_since_ < p.gate_max_coast) {
       (f.dominant == Source::Laser ? *laser_gated : *vision_gated) = true;
@@ -103,7 +103,7 @@ FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, 
   }
   // Only a sample inside the gate ends a run (an invalid step in between does not restart
   // the window, or alternating outliers and gaps would lock the source out).
-  if (f.valid && !(have_state_ && std::abs(wrapAngle(f.yaw - pred)) > p.gate_yaw)) coast_since_ = -1;
+  if (f.valid && !outside_gate) coast_since_ = -1;
   if (f.valid) {
     if (p.smoothing_tau > 0 && have_state_ && dt > 0) {
       // First-order smoothing whose prediction follows the robot's own rotation, so it
