@@ -18,7 +18,7 @@ APT_PKGS=(
   libtf2-sensor-msgs-dev pybind11-dev python3-pytest python3-matplotlib python3-tqdm
   libbenchmark-dev mrpt-common opencv-doc python3-cv-bridge python3-diagnostic-msgs
   libdiagnostic-msgs-dev libyaml-dev python3-genpy python3-genmsg
-  libstd-srvs-dev python3-std-srvs python3-scipy python3-dev
+  libstd-srvs-dev python3-std-srvs python3-scipy python3-dev python3-numba
   ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-diagnostic-msgs
   ros-message-generation python3-rosgraph python3-rosnode python3-rostopic python3-rosservice
 )

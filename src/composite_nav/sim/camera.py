@@ -15,6 +15,7 @@ z(s) = -cam_z - slope*s, so it reuses the same fan.
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -22,6 +23,7 @@ import cv2
 import numpy as np
 
 from . import appearance as ap
+from . import render_kernel as _rk
 from .params import CameraParams, GlareParams, LightingParams, WaterParams
 from .world import World, cast_2d
 
@@ -200,6 +202,9 @@ class Renderer:
         self._noise = rng.standard_normal(self.N * 3 + self._noise_pad, dtype=np.float32)
         self.gain: Optional[float] = None
         self.last_stats = {}
+        # Compiled kernel (bit-identical to radiance_numpy); CN_SIM_RENDER=numpy forces numpy.
+        self.use_kernel = os.environ.get("CN_SIM_RENDER", "kernel") != "numpy"
+        self.kernel_consts = None
 
     # ------------------------------------------------------------------ geometry per frame
     def _origin(self, pose):
@@ -265,7 +270,22 @@ class Renderer:
         return out
 
     def radiance(self, pose) -> np.ndarray:
-        """Linear scene radiance (H, W, 3) float32 for a robot pose (x, y, yaw) in map."""
+        """Linear scene radiance (H, W, 3) float32 for a robot pose (x, y, yaw) in map.
+
+        Compiled per-pixel kernel (render_kernel.py, numba) when available and
+        ``use_kernel`` is set, else the numpy reference; the two are bit-identical."""
+        if not (self.use_kernel and _rk.available()):
+            return self.radiance_numpy(pose)
+        ox, oy, c, s = self._origin(pose)
+        yaw = float(pose[2])
+        r_fan, f_fan = cast_2d(self.faces, ox, oy, self.angles + yaw)
+        rw, fw = cast_2d(self.walls, ox, oy, self.angles + yaw)
+        out = _rk.radiance(self, ox, oy, c, s, r_fan.astype(np.float32), f_fan.astype(np.int64),
+                           rw.astype(np.float32), self.wall_ids[np.maximum(fw, 0)].astype(np.int64))
+        return out.reshape(self.model.height, self.model.width, 3)
+
+    def radiance_numpy(self, pose) -> np.ndarray:
+        """The numpy reference of :meth:`radiance` (whole pixel sets per branch)."""
         ox, oy, c, s = self._origin(pose)
         yaw = float(pose[2])
         r_fan, f_fan = cast_2d(self.faces, ox, oy, self.angles + yaw)
@@ -334,23 +354,21 @@ class Renderer:
             m = float(img[::4, ::4].mean())
             self.gain = float(np.clip(p.ae_target / max(m, 1e-6), p.ae_min_gain, p.ae_max_gain))
         img *= np.float32(self.gain)
+        bloom = None
         if p.bloom_strength > 0:
             small = cv2.resize(img, (W // 4, H // 4), interpolation=cv2.INTER_AREA)
             excess = np.maximum(small - np.float32(p.bloom_threshold), 0)
             if float(excess.max()) > 0:
                 b = cv2.GaussianBlur(excess, (0, 0), max(p.bloom_sigma / 4.0, 0.5))
-                img += np.float32(p.bloom_strength) * cv2.resize(b, (W, H), interpolation=cv2.INTER_LINEAR)
+                bloom = cv2.resize(b, (W, H), interpolation=cv2.INTER_LINEAR)
+        n = None
         if p.noise_std > 0 or p.shot_noise > 0:
             off = int(self.rng.integers(0, self._noise_pad))
             n = self._noise[off:off + H * W * 3].reshape(H, W, 3)
-            if p.shot_noise > 0:
-                sd = np.sqrt(np.float32(p.noise_std ** 2) + np.float32(p.shot_noise) * np.clip(img, 0, 255))
-                img += sd * n
-            else:
-                img += np.float32(p.noise_std) * n
-        img += 0.5
-        np.clip(img, 0, 255, out=img)
-        out = img.astype(np.uint8)
+        if self.use_kernel and _rk.available():
+            out = _rk.expose_finish(img, bloom, p.bloom_strength, n, p.noise_std, p.shot_noise)
+        else:
+            out = self._expose_finish_numpy(img, bloom, n)
         # AE metering on the delivered frame; takes effect from the next frame on
         meas = float(out[::4, ::4].mean())
         desired = self.gain * p.ae_target / max(meas, 1.0)
@@ -359,6 +377,21 @@ class Renderer:
         self.gain = float(np.clip(g, p.ae_min_gain, p.ae_max_gain))
         self.last_stats = {"mean": meas, "gain": self.gain}
         return out
+
+    def _expose_finish_numpy(self, img, bloom, n):
+        """The numpy reference of render_kernel.expose_finish (modifies img)."""
+        p = self.p
+        if bloom is not None:
+            img += np.float32(p.bloom_strength) * bloom
+        if n is not None:
+            if p.shot_noise > 0:
+                sd = np.sqrt(np.float32(p.noise_std ** 2) + np.float32(p.shot_noise) * np.clip(img, 0, 255))
+                img += sd * n
+            else:
+                img += np.float32(p.noise_std) * n
+        img += 0.5
+        np.clip(img, 0, 255, out=img)
+        return img.astype(np.uint8)
 
     def render(self, pose, dt: Optional[float] = None) -> np.ndarray:
         if dt is None:
