@@ -73,6 +73,10 @@ endif()
 # --- Benchmarks ----------------------------------------------------------------
 add_executable(bench_vision test/bench/bench_vision.cpp)
 target_link_libraries(bench_vision composite_nav_core)
+# The latency benchmark's in-manager source/sink (bench_latency.py --source nodelet).
+add_library(composite_nav_bench_nodelets test/bench/latency_probe_nodelet.cpp)
+target_link_libraries(composite_nav_bench_nodelets composite_nav_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
+add_dependencies(composite_nav_bench_nodelets ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
 
 # --- Components that live in their own fragment --------------------------------
 foreach(frag localizer control)

@@ -39,7 +39,16 @@ wall-clock times, read from the manager's stdout, give the split:
   harness_out_median_ms       aisle_observation publish -> receipt here (vision config)
   timed_*_median_ms           pass 2's end-to-end medians: what the logging itself costs
 --no-manager-timing skips pass 2 (those columns = nan).
+
+--source nodelet (session 6): the inputs come from composite_nav/LatencyProbe
+(test/bench/latency_probe_nodelet.cpp), a nodelet in the same manager that publishes the
+same synthetic frames, laser_yaw and odom as shared pointers and receives aisle_observation
+and cmd_vel the same way, all timed with the wall clock in the manager. No rospy, no
+serialisation, no TCP: the end-to-end numbers are then the nodelets' own, as with a camera
+and a localizer nodelet in one manager; CPU is the manager's (the probe included: it only
+copies a pre-rendered frame per image). One pass per configuration (no logger pass).
 Usage: bench_latency.py BUILD_DIR [--duration 20] [--csv OUT] [--workers 4] [--no-manager-timing]
+                        [--source rospy|nodelet]
 """
 import argparse
 import bisect
@@ -83,6 +92,8 @@ def main():
     ap.add_argument("--csv", default="")
     ap.add_argument("--configs", default="vision,img2cmd,stack,stack_timer")
     ap.add_argument("--workers", type=int, default=4, help="the manager's num_worker_threads (jackal.launch: 4)")
+    ap.add_argument("--source", choices=("rospy", "nodelet"), default="rospy",
+                    help="rospy: this process publishes over TCP; nodelet: LatencyProbe in the manager")
     ap.add_argument("--no-manager-timing", action="store_true",
                     help="leave the nodelets' latency debug loggers off (no mgr_*/harness_* columns)")
     a = ap.parse_args()
@@ -147,10 +158,11 @@ def run(a, spawn, stop, started):
         s.seed = i + 1
         frames.append(np.ascontiguousarray(_core.render_synthetic_aisle(cam, s)).tobytes())
 
-    pub_img = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
-    pub_info = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
-    pub_las = rospy.Publisher("/composite_nav/laser_yaw", LaserYaw, queue_size=5)
-    pub_odom = rospy.Publisher("/odom", Odometry, queue_size=5)
+    if a.source == "rospy":  # (with the probe, nothing of this process may join the graph)
+        pub_img = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
+        pub_info = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
+        pub_las = rospy.Publisher("/composite_nav/laser_yaw", LaserYaw, queue_size=5)
+        pub_odom = rospy.Publisher("/odom", Odometry, queue_size=5)
     sent = {"img": [], "las": []}
     got = {"obs": [], "cmd": []}
     lock = threading.Lock()
@@ -165,9 +177,10 @@ def run(a, spawn, stop, started):
         with lock:
             got["cmd"].append(t)
 
-    rospy.Subscriber("/composite_nav/aisle_observation", AisleObservation, on_obs, queue_size=50,
-                     tcp_nodelay=True)
-    rospy.Subscriber("/cmd_vel", Twist, on_cmd, queue_size=50, tcp_nodelay=True)
+    if a.source == "rospy":
+        rospy.Subscriber("/composite_nav/aisle_observation", AisleObservation, on_obs, queue_size=50,
+                         tcp_nodelay=True)
+        rospy.Subscriber("/cmd_vel", Twist, on_cmd, queue_size=50, tcp_nodelay=True)
 
     route = [{"kind": "aisle", "start": [0.0, 0.0], "end": [1000.0, 0.0], "width": 1.2, "line": "left"}]
     results = []
@@ -175,7 +188,8 @@ def run(a, spawn, stop, started):
     # production), then with the latency loggers on (the in-manager split only).
     # stack_timer has no in-manager number (its cmd_vel follows the timer): no pass 2.
     passes = [(n, timed) for n in a.configs.split(",")
-              for timed in ((False,) if a.no_manager_timing or n == "stack_timer" else (False, True))]
+              for timed in ((False,) if a.no_manager_timing or a.source == "nodelet" or n == "stack_timer"
+                            else (False, True))]
     for name, timed in passes:
         fusion = name != "vision"
         laser = name in ("stack", "stack_timer")
@@ -202,6 +216,16 @@ def run(a, spawn, stop, started):
                                 "__name:=fusion_nav", "aisle_observation:=/composite_nav/aisle_observation",
                                 "laser_yaw:=/composite_nav/laser_yaw", "odom:=/odom", "cmd_vel:=/cmd_vel",
                                 "fusion:=/composite_nav/fusion"]))
+        if a.source == "nodelet":
+            r, probe = run_probe(a, spawn, name, fusion, laser)
+            procs.append(probe)
+            for p in reversed(procs):
+                stop(p)
+                started.remove(p)
+            r.update(dict.fromkeys(TIMED_KEYS, float("nan")))
+            results.append(r)
+            time.sleep(1.0)
+            continue
         # Wait for the graph.
         t_wait = time.time()
         while time.time() - t_wait < 30 and (pub_img.get_num_connections() == 0 or
@@ -320,7 +344,11 @@ def run(a, spawn, stop, started):
             f.write(",".join(hdr) + "\n")
             for r in results:
                 f.write(",".join(("%.4f" % r[k]) if isinstance(r[k], float) else str(r[k]) for k in hdr) + "\n")
-    print("end to end (harness transport included) | in the manager | harness transport medians (see --help)")
+    if a.source == "nodelet":
+        print("source: composite_nav/LatencyProbe in the manager (shared pointers, no harness transport; "
+              "no in-manager split: the end-to-end numbers are the nodelets' own)")
+    else:
+        print("end to end (harness transport included) | in the manager | harness transport medians (see --help)")
     print("%-12s %6s %6s %6s %6s | %9s %8s | %9s %8s | %6s | %9s %8s | %7s %7s %7s | %s" % (
         "config", "img", "laser", "obs", "cmd", "obs med", "obs p99", "cmd med", "cmd p99", "CPU %", "mgr med",
         "mgr p99", "img in", "las in", "out", "(vs vision alone)"))
@@ -335,6 +363,53 @@ def run(a, spawn, stop, started):
                                 r["mgr_median_ms"], r["mgr_p99_ms"], r["harness_img_in_median_ms"],
                                 r["harness_laser_in_median_ms"], r["harness_out_median_ms"], ratio))
     return 0
+
+
+def run_probe(a, spawn, name, fusion, laser):
+    """One configuration with composite_nav/LatencyProbe as source and sink in bench_mgr."""
+    import rospy
+    out = os.path.join(os.environ["ROS_HOME"], "bench_latency_probe_%s.csv" % name)
+    if os.path.exists(out):
+        os.remove(out)
+    for k, v in (("duration", a.duration), ("warmup", a.warmup), ("laser", laser), ("odom", fusion), ("out", out)):
+        rospy.set_param("/latency_probe/" + k, v)
+    probe = spawn(["rosrun", "nodelet", "nodelet", "load", "composite_nav/LatencyProbe", "bench_mgr",
+                   "__name:=latency_probe", "image:=/camera/color/image_raw", "camera_info:=/camera/color/camera_info",
+                   "laser_yaw:=/composite_nav/laser_yaw", "odom:=/odom",
+                   "aisle_observation:=/composite_nav/aisle_observation", "cmd_vel:=/cmd_vel"])
+    t0 = time.time()
+    while not os.path.exists(out) and time.time() - t0 < a.warmup + a.duration + 45:
+        time.sleep(0.2)
+    if not os.path.exists(out):
+        raise SystemExit("LatencyProbe wrote no %s (is the bench nodelet built and registered?)" % out)
+    sent = {"img": [], "las": []}
+    obs, cmds, meta = [], [], None
+    with open(out) as f:
+        for line in f:
+            v = line.strip().split(",")
+            if v[0] == "meta":
+                meta = [float(x) for x in v[1:]]
+            elif v[0] in ("img", "las"):
+                sent[v[0]].append(float(v[1]))
+            elif v[0] == "obs":
+                obs.append((float(v[2]), float(v[1])))
+            elif v[0] == "cmd":
+                cmds.append(float(v[1]))
+    c0, c1, w0, w1 = meta
+    obs = [(r, s) for (r, s) in obs if sent["img"] and s >= sent["img"][0]]
+    cmds = [t for t in cmds if sent["img"] and sent["img"][0] <= t <= w1]
+    inputs = sorted(sent["img"] + sent["las"])
+    lat_obs = [(r - s) * 1e3 for (r, s) in obs]
+    lat_cmd = []
+    if fusion:
+        for t in cmds:
+            i = bisect.bisect_right(inputs, t) - 1
+            if i >= 0:
+                lat_cmd.append((t - inputs[i]) * 1e3)
+    return {"config": name, "images": len(sent["img"]), "lasers": len(sent["las"]), "observations": len(obs),
+            "cmd_vel": len(cmds), "obs_median_ms": pct(lat_obs, 50), "obs_p99_ms": pct(lat_obs, 99),
+            "cmd_median_ms": pct(lat_cmd, 50), "cmd_p99_ms": pct(lat_cmd, 99),
+            "cpu_pct": 100.0 * (c1 - c0) / (w1 - w0)}, probe
 
 
 TIMED_KEYS = ("mgr_median_ms", "mgr_p99_ms", "harness_img_in_median_ms", "harness_laser_in_median_ms",
