@@ -31,7 +31,8 @@ Parameters (private):
                  the speeds on the ground truth's twist instead (the robot's actual speed,
                  stamped by the clock's owner), and still requires commands to keep coming
     state:       {topic (composite_nav/FusionState), windows: [{from, to, field (reason),
-                  contains | equals, min_fraction (1.0)}]}: a field of the fusion output
+                  contains | equals, min_fraction (1.0)}]}: a field of the fusion output, each
+                 message timed by its header stamp (the nodelet's control step)
     reach:       {along_end, by, line_offset (m, expected line = ~line shifted left by this),
                   max_lateral, along_from (0)}: the ground truth gets within along_tol (0.3) of
                  along_end before `by` (sim s), keeping |lateral error| <= max_lateral while
@@ -155,8 +156,14 @@ class Checker(unittest.TestCase):
                                  lambda m, s=s: s["msgs"].append((rospy.get_rostime().to_sec(), m)), queue_size=1000)
             elif kind == "state":
                 from composite_nav.msg import FusionState
-                rospy.Subscriber(c["topic"], FusionState,
-                                 lambda m, s=s: s["msgs"].append((rospy.get_rostime().to_sec(), m)), queue_size=1000)
+
+                # Timed by the nodelet's own stamp (the control step that made the statement),
+                # not by this callback: a message of 10.6 s received at 10.7 s is not a
+                # statement about [10.7, ...) (a late callback failed fusion_inputs once).
+                def on_state(m, s=s):
+                    t = m.header.stamp.to_sec()
+                    s["msgs"].append((t if t > 0 else rospy.get_rostime().to_sec(), m))
+                rospy.Subscriber(c["topic"], FusionState, on_state, queue_size=1000)
             elif kind == "reach":
                 pass  # ground truth only
             else:
