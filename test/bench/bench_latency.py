@@ -306,22 +306,10 @@ def run(a, spawn, stop, started):
         th.join(a.warmup + a.duration + 30)
         stop_evt.set()
         time.sleep(0.5)
-        with lock:
-            obs = [(r, s) for (r, s) in got["obs"] if sent["img"] and s >= sent["img"][0]]
-            t_stop = cpu.get("t1", float("inf"))  # the end of publishing: later cmd_vel are the timer's ramp-down
-            cmds = [t for t in got["cmd"] if sent["img"] and sent["img"][0] <= t <= t_stop]
-            inputs = sorted(sent["img"] + sent["las"])
-        lat_obs = [(r - s) * 1e3 for (r, s) in obs]
-        lat_cmd = []
-        if fusion:
-            for t in cmds:
-                i = bisect.bisect_right(inputs, t) - 1
-                if i >= 0:
-                    lat_cmd.append((t - inputs[i]) * 1e3)
+        t_stop = cpu.get("t1", float("inf"))  # the end of publishing: later cmd_vel are the timer's ramp-down
         cpu_pct = 100.0 * (cpu["c1"] - cpu["c0"]) / (cpu["t1"] - cpu["t0"]) if "c1" in cpu else float("nan")
-        r = {"config": name, "images": len(sent["img"]), "lasers": len(sent["las"]), "observations": len(obs),
-             "cmd_vel": len(cmds), "obs_median_ms": pct(lat_obs, 50), "obs_p99_ms": pct(lat_obs, 99),
-             "cmd_median_ms": pct(lat_cmd, 50), "cmd_p99_ms": pct(lat_cmd, 99), "cpu_pct": cpu_pct}
+        with lock:
+            r, obs = summarise(name, fusion, sent, got["obs"], got["cmd"], t_stop, cpu_pct)
         for p in reversed(procs):
             stop(p)
             started.remove(p)
@@ -396,8 +384,16 @@ def run_probe(a, spawn, name, fusion, laser):
             elif v[0] == "cmd":
                 cmds.append(float(v[1]))
     c0, c1, w0, w1 = meta
+    return summarise(name, fusion, sent, obs, cmds, w1, 100.0 * (c1 - c0) / (w1 - w0))[0], probe
+
+
+def summarise(name, fusion, sent, obs, cmds, t_stop, cpu_pct):
+    """One configuration's row from what was sent (stamps of images, lasers) and received
+    (obs: (receipt, image stamp); cmds: receipts), both sources alike. An observation counts
+    from the first measured image on; a cmd_vel up to t_stop (the end of publishing), its
+    latency from the newest input published before it. Returns (row, counted obs)."""
     obs = [(r, s) for (r, s) in obs if sent["img"] and s >= sent["img"][0]]
-    cmds = [t for t in cmds if sent["img"] and sent["img"][0] <= t <= w1]
+    cmds = [t for t in cmds if sent["img"] and sent["img"][0] <= t <= t_stop]
     inputs = sorted(sent["img"] + sent["las"])
     lat_obs = [(r - s) * 1e3 for (r, s) in obs]
     lat_cmd = []
@@ -406,10 +402,10 @@ def run_probe(a, spawn, name, fusion, laser):
             i = bisect.bisect_right(inputs, t) - 1
             if i >= 0:
                 lat_cmd.append((t - inputs[i]) * 1e3)
-    return {"config": name, "images": len(sent["img"]), "lasers": len(sent["las"]), "observations": len(obs),
-            "cmd_vel": len(cmds), "obs_median_ms": pct(lat_obs, 50), "obs_p99_ms": pct(lat_obs, 99),
-            "cmd_median_ms": pct(lat_cmd, 50), "cmd_p99_ms": pct(lat_cmd, 99),
-            "cpu_pct": 100.0 * (c1 - c0) / (w1 - w0)}, probe
+    row = {"config": name, "images": len(sent["img"]), "lasers": len(sent["las"]), "observations": len(obs),
+           "cmd_vel": len(cmds), "obs_median_ms": pct(lat_obs, 50), "obs_p99_ms": pct(lat_obs, 99),
+           "cmd_median_ms": pct(lat_cmd, 50), "cmd_p99_ms": pct(lat_cmd, 99), "cpu_pct": cpu_pct}
+    return row, obs
 
 
 TIMED_KEYS = ("mgr_median_ms", "mgr_p99_ms", "harness_img_in_median_ms", "harness_laser_in_median_ms",
