@@ -54,8 +54,9 @@ if _nb is not None:
         return i
 
     @_jit
-    def _radiance(out, ox, oy, cf, sf, hx, hy, slope, s_floor, aidx, fresnel, fp_scale, r_fan, f_fan, rw, fw,
-                  floor_rad, floor_nx, floor_ny, floor_inv, water_fine, any_water, refl_scale, wet_albedo,
+    def _radiance(out, ox, oy, cf, sf, r_fan, f_fan, rw, fw,
+                  hx, hy, slope, s_floor, aidx, fresnel, fp_scale, floor_rad, floor_nx, floor_ny, floor_inv,
+                  water_fine, any_water, refl_scale, wet_albedo,
                   cam_z, neg_cam_z, cz_over_up, cz_over_down, desc_limit, one, zero,
                   f_axis, f_c, f_a0, f_h, f_kind, f_uoff, f_off, f_ncol,
                   face_irr, face_total, face_nz, tex, tex_nz, tex_ncols, tex_col_off, tex_period, levels,
@@ -190,27 +191,29 @@ def radiance(r, ox: float, oy: float, c: float, s: float, r_fan: np.ndarray, f_f
     """The (N, 3) float32 radiance of Renderer ``r`` for the camera origin (ox, oy) in map,
     heading (c, s) = (cos, sin) of the yaw, and the plan-view fans of all faces
     (r_fan float32, f_fan int64) and of the walls (rw float32, fw face ids int64)."""
+    f32 = np.float32
+    if r.kernel_consts is None:
+        r.kernel_consts = _constants(r)
+    out = np.empty((r.N, 3), np.float32)
+    _radiance(out, f32(ox), f32(oy), f32(c), f32(s), r_fan, f_fan, rw, fw, *r.kernel_consts)
+    return out
+
+
+def _constants(r) -> tuple:
+    """The kernel's per-renderer arguments after the per-frame ones, in its order: the
+    renderer's tables (by reference) and its scalars pre-rounded to float32."""
     from . import appearance as ap
     f32 = np.float32
-    k = r.kernel_consts
-    if k is None:
-        F = (r.f_axis, r.f_c, r.f_a0, r.f_h, r.f_kind, r.f_uoff, r.f_off, r.f_ncol)
-        T = (r.face_irr, np.int64(r.face_total), np.int64(r.face_nz), r.tex, np.int64(r.tex_nz),
-             np.int64(r.tex_ncols), r.tex_col_off, r.tex_period, np.asarray(ap.LEVEL_MAX_FOOTPRINT, np.float32))
-        C = (f32(1.0 / ap.FACE_RES), f32(1.0 / ap.TEX_RES), f32(0.5), f32(0.02), f32(1.0 / 255.0))
-        CE = (r.ceiling_flat, np.int64(r.ceil_nx), np.int64(r.ceil_ny), f32(1.0 / ap.CEIL_RES))
-        cz = r.model.cam_z
-        ch = r.world.ceiling_height
-        wf = r.water_fine if r.any_water else np.zeros(1, np.bool_)
-        k = r.kernel_consts = dict(F=F, T=T, C=C, CE=CE, cam_z=f32(cz), neg_cam_z=f32(-cz),
-                                   cz_over_up=f32(ch - cz), cz_over_down=f32(ch - (-cz)), wf=wf,
-                                   refl_scale=f32(r.water.reflectance_scale), wet_albedo=f32(r.water.wet_albedo_scale))
-    out = np.empty((r.N, 3), np.float32)
-    _radiance(out, f32(ox), f32(oy), f32(c), f32(s), r.hx, r.hy, r.slope, r.s_floor, r.aidx, r.fresnel, r.fp_scale,
-              r_fan, f_fan, rw, fw, r.floor_rad, np.int64(r.floor_nx), np.int64(r.floor_ny), f32(r.floor_inv_res),
-              k["wf"], bool(r.any_water), k["refl_scale"], k["wet_albedo"], k["cam_z"], k["neg_cam_z"],
-              k["cz_over_up"], k["cz_over_down"], f32(-1e-7), f32(1.0), f32(0.0), *k["F"], *k["T"], *k["C"], *k["CE"])
-    return out
+    cz, ch = r.model.cam_z, r.world.ceiling_height
+    return (r.hx, r.hy, r.slope, r.s_floor, r.aidx, r.fresnel, r.fp_scale, r.floor_rad, np.int64(r.floor_nx),
+            np.int64(r.floor_ny), f32(r.floor_inv_res), r.water_fine if r.any_water else np.zeros(1, np.bool_),
+            bool(r.any_water), f32(r.water.reflectance_scale), f32(r.water.wet_albedo_scale), f32(cz), f32(-cz),
+            f32(ch - cz), f32(ch - (-cz)), f32(-1e-7), f32(1.0), f32(0.0),
+            r.f_axis, r.f_c, r.f_a0, r.f_h, r.f_kind, r.f_uoff, r.f_off, r.f_ncol,
+            r.face_irr, np.int64(r.face_total), np.int64(r.face_nz), r.tex, np.int64(r.tex_nz), np.int64(r.tex_ncols),
+            r.tex_col_off, r.tex_period, np.asarray(ap.LEVEL_MAX_FOOTPRINT, np.float32),
+            f32(1.0 / ap.FACE_RES), f32(1.0 / ap.TEX_RES), f32(0.5), f32(0.02), f32(1.0 / 255.0),
+            r.ceiling_flat, np.int64(r.ceil_nx), np.int64(r.ceil_ny), f32(1.0 / ap.CEIL_RES))
 
 
 def expose_finish(img: np.ndarray, bloom, strength: float, noise, noise_std: float, shot_noise: float) -> np.ndarray:
