@@ -18,22 +18,21 @@ find_package(Eigen3 REQUIRED)
 find_package(mrpt-slam REQUIRED)
 find_package(mrpt-maps REQUIRED)
 # pluginlib already ran FindPython3 for the interpreter only; pybind11 needs the module part.
-find_package(Python3 COMPONENTS Interpreter Development.Module)
-find_package(pybind11 CONFIG QUIET)
+find_package(Python3 REQUIRED COMPONENTS Interpreter Development.Module)
+find_package(pybind11 CONFIG REQUIRED)
+# Route files (libyaml, C): read by the core's route parser.
+find_path(YAML_INCLUDE_DIR yaml.h REQUIRED)
+find_library(YAML_LIBRARY yaml REQUIRED)
+# The navigation stack is optional (not in Debian): the nav_core plugin is built when it is
+# found (e.g. after `source /opt/navstack/setup.bash`).
+find_package(nav_core QUIET)
+find_package(costmap_2d QUIET)
 
 catkin_python_setup()
 
-add_message_files(FILES AisleObservation.msg LaserYaw.msg FusionState.msg)
+add_message_files(FILES AisleObservation.msg LocalizerStatus.msg FusionState.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
-
-# One .cfg per component; a component's cfg may land before or after its code.
-set(CN_CFGS)
-foreach(cfg Vision Localizer Fusion)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/cfg/${cfg}.cfg)
-    list(APPEND CN_CFGS cfg/${cfg}.cfg)
-  endif()
-endforeach()
-generate_dynamic_reconfigure_options(${CN_CFGS})
+generate_dynamic_reconfigure_options(cfg/Vision.cfg cfg/Localizer.cfg cfg/Fusion.cfg)
 
 catkin_package(
   INCLUDE_DIRS include
@@ -44,49 +43,75 @@ catkin_package(
 
 include_directories(include ${catkin_INCLUDE_DIRS} ${OpenCV_INCLUDE_DIRS} ${EIGEN3_INCLUDE_DIR})
 
-# --- ROS-free core -------------------------------------------------------------
+# --- composite_nav_core: ROS-free (OpenCV, Eigen, MRPT, libyaml) ------------------------
 add_library(composite_nav_core
   src/core/camera_model.cpp
   src/core/vision.cpp
   src/core/fusion.cpp
-  src/core/synthetic_aisle.cpp
+  src/core/grid_map.cpp
+  src/core/laser_yaw.cpp
+  src/core/localizer.cpp
+  src/core/navigation.cpp
+  src/core/navigator_inputs.cpp
+  src/core/route.cpp
 )
-target_link_libraries(composite_nav_core ${OpenCV_LIBS} mrpt::slam mrpt::maps)
+target_include_directories(composite_nav_core PRIVATE ${YAML_INCLUDE_DIR})
+target_link_libraries(composite_nav_core ${OpenCV_LIBS} mrpt::slam mrpt::maps ${YAML_LIBRARY})
 
-# --- Nodelets (one library, one class per component) ------------------------------
-add_library(composite_nav_nodelets src/nodelets/conversions.cpp src/nodelets/vision_nodelet.cpp)
-target_link_libraries(composite_nav_nodelets composite_nav_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
+# --- composite_nav_ros: message <-> core conversions, routes from the parameter server ---
+add_library(composite_nav_ros src/ros/conversions.cpp src/ros/messages.cpp src/ros/route_io.cpp)
+target_link_libraries(composite_nav_ros composite_nav_core ${catkin_LIBRARIES})
+add_dependencies(composite_nav_ros ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+
+# --- composite_nav_nodelets: one class per component ---------------------------------------
+add_library(composite_nav_nodelets
+  src/nodelets/vision_nodelet.cpp
+  src/nodelets/localizer_nodelet.cpp
+  src/nodelets/fusion_nodelet.cpp)
+target_link_libraries(composite_nav_nodelets composite_nav_ros composite_nav_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
 add_dependencies(composite_nav_nodelets ${PROJECT_NAME}_gencfg ${PROJECT_NAME}_generate_messages_cpp
   ${catkin_EXPORTED_TARGETS})
 
-# --- Python bindings: composite_nav._core ---------------------------------------
-if(pybind11_FOUND)
-  pybind11_add_module(_core src/python/bindings.cpp)
-  target_link_libraries(_core PRIVATE composite_nav_core)
-  set_target_properties(_core PROPERTIES
-    LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
-  install(TARGETS _core LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+# --- composite_nav_local_planner: the nav_core plugin (with the navigation stack only) -----
+if(nav_core_FOUND)
+  add_library(composite_nav_local_planner src/plugin/composite_local_planner.cpp)
+  target_include_directories(composite_nav_local_planner PRIVATE ${nav_core_INCLUDE_DIRS} ${costmap_2d_INCLUDE_DIRS})
+  target_link_libraries(composite_nav_local_planner composite_nav_core ${catkin_LIBRARIES} ${nav_core_LIBRARIES})
+  add_dependencies(composite_nav_local_planner ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
+  install(TARGETS composite_nav_local_planner
+    ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+    LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+  install(FILES nav_core_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 else()
-  message(WARNING "pybind11 not found: composite_nav._core (Python bindings) will not be built")
+  message(STATUS "nav_core not found: composite_nav/CompositeLocalPlanner is not built "
+                 "(its logic is tested against test/nav_core_double)")
 endif()
 
-# --- Benchmarks ----------------------------------------------------------------
+# --- composite_nav_synthetic: the synthetic aisle renderer (tests, benchmarks, tools) ------
+add_library(composite_nav_synthetic test/support/synthetic_aisle.cpp)
+target_include_directories(composite_nav_synthetic PUBLIC ${PROJECT_SOURCE_DIR}/test/support)
+target_link_libraries(composite_nav_synthetic composite_nav_core)
+
+# --- Python bindings: composite_nav._core -----------------------------------------------
+pybind11_add_module(_core src/python/bindings.cpp src/python/bind_localizer.cpp src/python/bind_control.cpp)
+target_link_libraries(_core PRIVATE composite_nav_core composite_nav_synthetic)
+set_target_properties(_core PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
+install(TARGETS _core LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
+
+# --- Benchmarks ----------------------------------------------------------------------
 add_executable(bench_vision test/bench/bench_vision.cpp)
-target_link_libraries(bench_vision composite_nav_core)
+target_link_libraries(bench_vision composite_nav_core composite_nav_synthetic)
+add_executable(bench_localizer test/bench/bench_localizer.cpp)
+target_link_libraries(bench_localizer composite_nav_core composite_nav_synthetic)
 # The latency benchmark's in-manager source/sink (bench_latency.py --source nodelet).
 add_library(composite_nav_bench_nodelets test/bench/latency_probe_nodelet.cpp)
-target_link_libraries(composite_nav_bench_nodelets composite_nav_core ${catkin_LIBRARIES} ${OpenCV_LIBS})
+target_link_libraries(composite_nav_bench_nodelets composite_nav_core composite_nav_synthetic ${catkin_LIBRARIES}
+  ${OpenCV_LIBS})
 add_dependencies(composite_nav_bench_nodelets ${PROJECT_NAME}_generate_messages_cpp ${catkin_EXPORTED_TARGETS})
 
-# --- Components that live in their own fragment --------------------------------
-foreach(frag localizer control)
-  if(EXISTS ${PROJECT_SOURCE_DIR}/cmake/${frag}.cmake)
-    include(${PROJECT_SOURCE_DIR}/cmake/${frag}.cmake)
-  endif()
-endforeach()
-
-# --- Install -------------------------------------------------------------------
-install(TARGETS composite_nav_core composite_nav_nodelets
+# --- Install ---------------------------------------------------------------------------
+install(TARGETS composite_nav_core composite_nav_ros composite_nav_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
@@ -94,19 +119,41 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 file(GLOB CN_SCRIPTS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/scripts/*.py)
-if(CN_SCRIPTS)
-  catkin_install_python(PROGRAMS ${CN_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
-endif()
+catkin_install_python(PROGRAMS ${CN_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-# --- Tests ---------------------------------------------------------------------
+# --- Tests -----------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  catkin_add_gtest(test_vision test/gtest/test_vision.cpp)
-  target_link_libraries(test_vision composite_nav_core gtest_main)
-  catkin_add_gtest(test_fusion test/gtest/test_fusion.cpp)
-  target_link_libraries(test_fusion composite_nav_core gtest_main)
+  foreach(t test_vision test_fusion test_navigation test_localizer test_localizer_mrpt test_route)
+    catkin_add_gtest(${t} test/gtest/${t}.cpp)
+    target_link_libraries(${t} composite_nav_core composite_nav_synthetic gtest_main)
+  endforeach()
+  # The real-data test reads mrpt-common's datasets (installed by scripts/setup.sh).
+  target_compile_definitions(test_localizer_mrpt PRIVATE CN_MRPT_DATASETS="/usr/share/mrpt/datasets")
+  target_compile_definitions(test_route PRIVATE CN_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+  catkin_add_gtest(test_ros_glue test/gtest/test_ros_glue.cpp)
+  target_link_libraries(test_ros_glue composite_nav_ros gtest_main)
+  add_dependencies(test_ros_glue ${PROJECT_NAME}_generate_messages_cpp)
+
+  # The adapter against the nav_core interface double; without nav_core the plugin source
+  # itself is compiled against the double too, so a signature drift is caught.
+  set(CN_ADAPTER_SRCS test/gtest/test_plugin_adapter.cpp)
+  if(NOT nav_core_FOUND)
+    list(APPEND CN_ADAPTER_SRCS src/plugin/composite_local_planner.cpp)
+  endif()
+  catkin_add_gtest(test_plugin_adapter ${CN_ADAPTER_SRCS})
+  if(nav_core_FOUND)
+    target_include_directories(test_plugin_adapter PRIVATE ${nav_core_INCLUDE_DIRS} ${costmap_2d_INCLUDE_DIRS})
+  else()
+    target_include_directories(test_plugin_adapter BEFORE PRIVATE ${PROJECT_SOURCE_DIR}/test/nav_core_double)
+  endif()
+  target_include_directories(test_plugin_adapter PRIVATE ${PROJECT_SOURCE_DIR}/src/plugin)
+  target_link_libraries(test_plugin_adapter composite_nav_core ${catkin_LIBRARIES} gtest_main)
+  add_dependencies(test_plugin_adapter ${PROJECT_NAME}_generate_messages_cpp)
+
   file(GLOB CN_ROSTESTS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/rostest/*.test)
   foreach(t ${CN_ROSTESTS})
-    add_rostest(${t} DEPENDENCIES composite_nav_nodelets)
+    add_rostest(${t} DEPENDENCIES composite_nav_nodelets _core)
   endforeach()
 endif()

@@ -12,7 +12,7 @@
 </library>
 <library path="lib/libcomposite_nav_bench_nodelets">
   <class name="composite_nav/LatencyProbe" type="composite_nav::LatencyProbe" base_class_type="nodelet::Nodelet">
-    <description>Benchmark only: publishes synthetic camera, laser_yaw and odom in the manager and times aisle_observation and cmd_vel (test/bench/bench_latency.py --source nodelet).</description>
+    <description>Benchmark only: publishes synthetic camera, localizer_status and odom in the manager and times aisle_observation and cmd_vel (test/bench/bench_latency.py --source nodelet).</description>
   </class>
 </library>
 </class_libraries>

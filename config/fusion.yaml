@@ -1,11 +1,8 @@
 # Fusion nodelet parameters (loaded into the nodelet's private namespace by launch/fusion.launch).
-# Names, ranges and meaning: cfg/Fusion.cfg (the only home of the defaults); list here only
-# what a deployment changes. Values below are the defaults, written out for reference.
-mode: 0                 # 0 fusion, 1 vision_only, 2 laser_only
-reliability_model: 1    # 0 paper, 1 improved
-stale_timeout: 0.5
-gating: true
-smoothing_tau: 0.15
+# Names, ranges and meaning: include/composite_nav/params/navigation.def (the only home of the
+# defaults; cfg/Fusion.cfg is generated from it). List here only what a deployment changes:
+# a tunable set here overrides the variant's preset (~variant), so the fusion's model
+# (reliability_model, gating, smoothing_tau, min_reliability) is left to the variant.
 max_vel_x: 0.4
 max_vel_theta: 1.0
 acc_lim_x: 0.5

@@ -1,5 +1,5 @@
 <!-- Localizer nodelet (issue 4): /scan + tf odom->base_link + a map -> amcl_pose, map->odom,
-     particlecloud, composite_nav/LaserYaw, diagnostics; service global_localization.
+     particlecloud, composite_nav/LocalizerStatus, diagnostics; service global_localization.
      roslaunch composite_nav localizer.launch initial_pose_x:=3.0 initial_pose_y:=5.533 initial_pose_a:=0.0
      map_server is not in Debian: the nodelet loads ~map_file itself and republishes it (latched) on map.
      Tunables: cfg/Localizer.cfg (amcl names); optional YAML of them via params:=... -->
@@ -9,7 +9,7 @@
   <arg name="scan" default="/scan"/>
   <arg name="map" default="/map"/>
   <arg name="map_file" default="$(find composite_nav)/maps/default_house.yaml" doc="map_server YAML; empty: subscribe to map"/>
-  <arg name="laser_yaw" default="/composite_nav/laser_yaw"/>
+  <arg name="localizer_status" default="/composite_nav/localizer_status"/>
   <arg name="amcl_pose" default="/amcl_pose"/>
   <arg name="particlecloud" default="/particlecloud"/>
   <arg name="initialpose" default="/initialpose"/>
@@ -23,18 +23,13 @@
   <arg name="initial_cov_xx" default="0.25"/>
   <arg name="initial_cov_yy" default="0.25"/>
   <arg name="initial_cov_aa" default="0.0685"/>
-  <arg name="path_start_x" default="" doc="inspection path for the eq. 5 yaw; empty: yaw and cross_track are NaN"/>
-  <arg name="path_start_y" default="0.0"/>
-  <arg name="path_end_x" default="1.0"/>
-  <arg name="path_end_y" default="0.0"/>
-  <arg name="lookahead" default="1.5"/>
   <arg name="params" default="" doc="optional YAML of Localizer.cfg values"/>
 
   <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
   <node pkg="nodelet" type="nodelet" name="localizer" args="load composite_nav/LocalizerNodelet $(arg manager)" output="screen">
     <remap from="scan" to="$(arg scan)"/>
     <remap from="map" to="$(arg map)"/>
-    <remap from="laser_yaw" to="$(arg laser_yaw)"/>
+    <remap from="localizer_status" to="$(arg localizer_status)"/>
     <remap from="amcl_pose" to="$(arg amcl_pose)"/>
     <remap from="particlecloud" to="$(arg particlecloud)"/>
     <remap from="initialpose" to="$(arg initialpose)"/>
@@ -50,10 +45,5 @@
     <param if="$(eval initial_pose_x != '')" name="initial_cov_xx" value="$(arg initial_cov_xx)"/>
     <param if="$(eval initial_pose_x != '')" name="initial_cov_yy" value="$(arg initial_cov_yy)"/>
     <param if="$(eval initial_pose_x != '')" name="initial_cov_aa" value="$(arg initial_cov_aa)"/>
-    <param if="$(eval path_start_x != '')" name="path_start_x" value="$(arg path_start_x)"/>
-    <param if="$(eval path_start_x != '')" name="path_start_y" value="$(arg path_start_y)"/>
-    <param if="$(eval path_start_x != '')" name="path_end_x" value="$(arg path_end_x)"/>
-    <param if="$(eval path_start_x != '')" name="path_end_y" value="$(arg path_end_y)"/>
-    <param name="lookahead" value="$(arg lookahead)"/>
   </node>
 </launch>

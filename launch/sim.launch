@@ -10,7 +10,8 @@
   <arg name="map_file" default="$(find composite_nav)/maps/default_house.yaml"/>
   <arg name="route_file" default="$(find composite_nav)/config/routes/sim_aisle1.yaml"/>
   <arg name="mode" default="0"/>
-  <arg name="reliability_model" default="1"/>
+  <arg name="variant" default="improved"/>
+  <arg name="reliability_model" default=""/>
   <!-- Sensor topics as seen by the stack: a test can put relays in between (sim_loop.test). -->
   <arg name="image" default="/camera/color/image_raw"/>
   <arg name="camera_info" default="/camera/color/camera_info"/>
@@ -18,7 +19,7 @@
   <arg name="odom" default="/odom"/>
   <arg name="cmd_vel" default="/cmd_vel"/>
   <arg name="fusion_observation" default="/composite_nav/aisle_observation"/>
-  <arg name="fusion_laser_yaw" default="/composite_nav/laser_yaw"/>
+  <arg name="fusion_localizer_status" default="/composite_nav/localizer_status"/>
   <arg name="start_sim" default="true"/>
   <arg name="initial_pose_x" default="3.0" doc="the scenario's start pose (nominal: right line of aisle 1)"/>
   <arg name="initial_pose_y" default="5.5333"/>
@@ -40,11 +41,12 @@
     <arg name="route_file" value="$(arg route_file)"/>
     <arg name="mode" value="$(arg mode)"/>
     <arg name="reliability_model" value="$(arg reliability_model)"/>
+    <arg name="variant" value="$(arg variant)"/>
     <arg name="cmd_vel" value="$(arg cmd_vel)"/>
     <arg name="fusion_observation" value="$(arg fusion_observation)"/>
     <arg name="initial_pose_x" value="$(arg initial_pose_x)"/>
     <arg name="initial_pose_y" value="$(arg initial_pose_y)"/>
     <arg name="initial_pose_a" value="$(arg initial_pose_a)"/>
-    <arg name="fusion_laser_yaw" value="$(arg fusion_laser_yaw)"/>
+    <arg name="fusion_localizer_status" value="$(arg fusion_localizer_status)"/>
   </include>
 </launch>

@@ -10,7 +10,11 @@ uint8 LINE_LEFT=0
 uint8 LINE_RIGHT=1
 uint8 nav_line                  # which navigation line the yaw/offset refer to
 
-float64 yaw                     # heading error used for fusion (see yaw_mode), rad
+uint8 YAW_LOOKAHEAD=0
+uint8 YAW_LINE=1
+uint8 yaw_mode                  # which yaw the vision ran with (Vision.cfg yaw_mode); the fusion follows it
+
+float64 yaw                     # heading error selected by yaw_mode for nav_line, rad
 float64 yaw_line                # paper eq. 7: heading error w.r.t. the line direction only, rad
 float64 yaw_lookahead           # heading error towards the look-ahead point on the line (eq. 5 analogue), rad
 float64 lateral_offset          # signed distance of base_link from the nav line, +left, m

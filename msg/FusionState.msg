@@ -23,3 +23,20 @@ bool valid
 string reason
 float64 cmd_v                   # commanded linear velocity, m/s
 float64 cmd_w                   # commanded angular velocity, rad/s
+
+# Where on the route, and what the step consumed (a replay of the inputs through the core
+# reproduces the step exactly; the stamp of this message is the step's time).
+uint8 PHASE_IDLE=0
+uint8 PHASE_FOLLOWING=1
+uint8 PHASE_TURNING=2
+uint8 PHASE_DWELLING=3
+uint8 PHASE_STOPPING=4
+uint8 PHASE_DONE=5
+uint8 phase
+int32 leg                       # index of the leg being driven (expanded route)
+float64 along                   # m along the leg
+float64 lateral_laser           # laser pose's signed distance from the leg's path (+ left), m; NaN if none
+float64 dt                      # s since the previous step
+float64 yaw_rate                # odometry yaw rate used for the prediction, rad/s
+time vision_stamp               # stamp of the vision observation in use (0: none)
+time laser_stamp                # stamp of the localizer estimate in use (0: none)

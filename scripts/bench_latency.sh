@@ -12,6 +12,6 @@ export PATH="/usr/bin:$PATH"
 export ROS_HOME="$BUILD/ros_home"
 set +u; source "$BUILD/devel/setup.bash"; set -u
 mkdir -p "$ROOT/results"
-echo "== nodelet stack latency + CPU (30 Hz camera, 50 Hz laser_yaw + odom), ${BENCH_LATENCY_S:-20} s per config and pass =="
+echo "== nodelet stack latency + CPU (30 Hz camera, 50 Hz localizer_status + odom), ${BENCH_LATENCY_S:-20} s per config and pass =="
 /usr/bin/python3 "$ROOT/test/bench/bench_latency.py" "$BUILD" --duration "${BENCH_LATENCY_S:-20}" \
   --csv "$ROOT/results/bench_latency.csv" "$@"

@@ -3,10 +3,7 @@
 name: mixed_house
 description: strong light in aisle 0, cross-aisle change, waterlogged aisle 2
 world: default_house
-route:
-  legs:
-    - {aisle: 0, line: left, start_x: 3.0, end_x: 16.0}    # y = 3.2
-    - {aisle: 2, line: right, start_x: 20.0, end_x: 33.0}  # y = 8.5 - 1.2/6 = 8.3
+route_file: mixed_house.yaml   # config/routes/mixed_house.yaml (doc/ROUTES.md)
 trajectory: {speed: 0.4, lateral_amplitude: 0.05, wavelength: 6.0, max_heading_deg: 3.0, random_fraction: 0.5}
 lighting: {ambient: 0.22, lamp_intensity: 1.0, lamp_radiance: 6.0}
 glare: {intensity: 10.25, cage_transmittance: 0.45, dapple: 0.3, penumbra: 0.05, sky_radiance: 6.0}

@@ -4,9 +4,7 @@
 name: nominal
 description: dry floor, diffuse lamp light only, middle aisle, right navigation line
 world: default_house
-route:
-  legs:
-    - {aisle: 1, line: right, start_x: 3.0, end_x: 16.0}   # expected line y = 5.75 - 1.3/6
+route_file: nominal.yaml   # config/routes/nominal.yaml (doc/ROUTES.md)
 trajectory: {speed: 0.4, lateral_amplitude: 0.05, wavelength: 6.0, max_heading_deg: 3.0, random_fraction: 0.5}
 lighting: {ambient: 0.22, lamp_intensity: 1.0, lamp_radiance: 6.0}
 glare: {intensity: 0.0, cage_transmittance: 0.45, dapple: 0.3, penumbra: 0.05, sky_radiance: 1.5}

@@ -4,9 +4,7 @@
 name: strong_light
 description: sun patches along the aisle beside the windows, dry floor
 world: default_house
-route:
-  legs:
-    - {aisle: 0, line: left, start_x: 3.0, end_x: 16.0}    # expected line y = 3.0 + 1.2/6 = 3.2
+route_file: strong_light.yaml   # config/routes/strong_light.yaml (doc/ROUTES.md)
 trajectory: {speed: 0.4, lateral_amplitude: 0.05, wavelength: 6.0, max_heading_deg: 3.0, random_fraction: 0.5}
 lighting: {ambient: 0.22, lamp_intensity: 1.0, lamp_radiance: 6.0}
 glare:

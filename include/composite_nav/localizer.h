@@ -97,11 +97,6 @@ struct LocalizerParams {
   int lost_updates = 5;                 ///< consecutive bad updates (or a major axis > lost_xy_std) -> Lost
   double lost_xy_std = 1.0;             ///< m
   double lost_likelihood_ratio = 0.5;   ///< w_fast / w_slow below this (recovery enabled) -> Lost
-  // Reliability (eq. 11-12, sign fixed); see doc/LOCALIZER.md for how the bounds were measured.
-  double r_min = 0.03;       ///< m, ellipse size sqrt(major^2+minor^2) at or below which R = 1
-  double r_max = 0.30;       ///< m, at or above which R = 0
-  double match_min = 0.3;    ///< match score at or below which R = 0
-  double match_good = 0.7;   ///< match score at or above which the match factor is 1
   unsigned seed = 0;         ///< != 0: init*() reseed the instance's generator; 0: nondeterministic (std::random_device)
 
   /** Throws std::invalid_argument naming the first bad field. */
@@ -135,7 +130,6 @@ struct LocalizerEstimate {
   double ellipse_major = NAN, ellipse_minor = NAN, ellipse_angle = NAN;  ///< 1-sigma, m; rad in map
   int particles = 0;
   double match_score = 0.0;      ///< fraction of used beams within match_dist of an obstacle, at the mean
-  double reliability = 0.0;      ///< eq. 11-12 (0 unless Tracking)
   Pose2 map_to_odom;             ///< correction: map pose of the odom frame
   int beams_used = 0;            ///< beams with a return among the selected ones
   double ess = NAN;              ///< effective sample size fraction before resampling

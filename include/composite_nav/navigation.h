@@ -14,74 +14,35 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 #include <string>
 #include <vector>
 
 #include "composite_nav/fusion.h"
 #include "composite_nav/laser_yaw.h"
+#include "composite_nav/route.h"
 #include "composite_nav/vision.h"
 
 namespace composite_nav {
 
-/** One leg of an inspection route. */
-struct RouteLeg {
-  enum class Kind { Aisle = 0, Transit = 1 };
-  Kind kind = Kind::Aisle;
-  double x0 = 0, y0 = 0, x1 = 10, y1 = 0;  ///< aisle centre line (Aisle) or the path (Transit), map
-  double width = 1.2;                      ///< aisle width, m (Aisle only)
-  NavLine line = NavLine::Left;            ///< which navigation line to follow (Aisle only)
-  /** Monitoring points: distance along the leg (m) and dwell time (s). */
-  std::vector<std::pair<double, double>> stops;
-};
-
-/** The path the robot follows on a leg: the navigation line of an aisle, or the transit path. */
-PathSegment legPath(const RouteLeg& leg, double nav_fraction);
-
-/** Fusion and control tunables (cfg/Fusion.cfg mirrors these names). */
+/**
+ * Fusion and control tunables. Members, defaults and ranges come from the table
+ * include/composite_nav/params/navigation.def (with the shared geometry.def), which also
+ * generates cfg/Fusion.cfg, the fusion nodelet's config mapping and the Python binding.
+ */
 struct NavigationParams {
-  FusionMode mode = FusionMode::Fusion;
-  /// Paper: eq. 13 on the paper's reliabilities, no gating, no smoothing. Improved: the
-  /// improved reliabilities, gating and smoothing below.
-  VisionReliabilityModel reliability_model = VisionReliabilityModel::Improved;
-  double stale_timeout = 0.5;      ///< s
-  double min_reliability = 0.02;   ///< total weight below which nothing is fused
-  bool gating = true;              ///< reject a source far from the prediction and the other source
-  double gate_yaw = 0.17;          ///< rad (~10 deg)
-  /// s; history gate (fusion mode, with `gating`): a fused yaw more than gate_yaw from the
-  /// odometry-predicted state is replaced by the prediction for at most this long, then
-  /// accepted (no lock-out). Catches the single-source outlier that the pairwise gate cannot
-  /// (no second source to disagree with). 0 disables it.
-  double gate_max_coast = 0.3;
-  double smoothing_tau = 0.15;     ///< s; 0 disables the odometry-predicted smoothing
-  double nav_fraction = 1.0 / 3.0;
-  double lookahead = 1.5;          ///< m, look-ahead distance of the laser target (eq. 5)
-  // Controller (names of teb_local_planner's limits).
-  double max_vel_x = 0.4;          ///< m/s cruise speed
-  double max_vel_theta = 1.0;      ///< rad/s
-  double acc_lim_x = 0.5;          ///< m/s^2
-  double acc_lim_theta = 2.0;      ///< rad/s^2
-  double steer_gain = 1.0;         ///< 1 = pure pursuit w = -2 v sin(yaw) / lookahead
-  double turn_in_place_yaw = 0.8;  ///< rad; beyond this the robot stops and turns
-  /// rad; a turn in place goes on until the fused yaw is below this (hysteresis): leaving
-  /// it at turn_in_place_yaw, pure pursuit drove the rest of a corner as an arc of radius
-  /// lookahead / (2 sin yaw) and entered the next aisle ~0.25 m off its line.
-  double turn_in_place_exit_yaw = 0.1;
-  double goal_tolerance = 0.15;    ///< m along the leg
-  double aisle_end_zone = 1.0;     ///< m: the last part of an aisle leg is driven on the laser alone (if usable)
-  /// In the aisle-end zone with no usable source (the vision ends there by design, the
-  /// laser may be lost): drive straight to the aisle's end on odometry instead of stopping.
-  bool end_zone_dead_reckoning = true;
-  // Improved laser reliability: cross-track standard deviation and match score bounds.
-  double laser_ct_std_min = 0.02;  ///< m, at or below: R = 1
-  double laser_ct_std_max = 0.15;  ///< m, at or above: R = 0
-  double laser_match_min = 0.3;    ///< match score at or below: R = 0
-  double laser_match_good = 0.7;   ///< match score at or above: no penalty
-  /// Improved model: mix the two yaws by reliability x precision (inverse variance of the
-  /// lateral position) instead of reliability alone. Laser: 1/max(cross-track std,
-  /// laser_ct_std_min)^2 from its covariance; vision: 1/vision_lateral_std^2.
-  bool precision_weighting = true;
-  double vision_lateral_std = 0.005;  ///< m, lateral std of a fully reliable vision (open loop: 1.6-1.9 mm)
-  /** Throws std::invalid_argument naming the first bad field. */
+#define CN_DOUBLE(n, d, lo, hi, g, desc) double n = d;
+#define CN_INT(n, d, lo, hi, g, desc) int n = d;
+#define CN_BOOL(n, d, g, desc) bool n = d;
+#define CN_ENUM(n, T, d, g, desc, labels) T n = static_cast<T>(d);
+#include "composite_nav/params/navigation.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+  /** Every field within its table range, plus the relations between fields
+   *  (turn_in_place_exit_yaw <= turn_in_place_yaw, the min/max pairs ordered). Throws
+   *  std::invalid_argument naming the first bad field. */
   void validate() const;
 };
 
@@ -95,20 +56,19 @@ struct VisionInput {
   double reliability_paper = 0;
 };
 
-/** Latest laser estimate (localizer pose and reliabilities). */
+/**
+ * Latest laser estimate: the localizer's pose and its uncertainty. Everything measured
+ * against the route (the eq. 5 yaw, the cross-track distance, the reliabilities) is the
+ * navigator's, since only it knows which leg is driven.
+ */
 struct LaserInput {
   bool valid = false;
   double stamp = -1;
-  double x = 0, y = 0, yaw = 0;  ///< pose of base_link in map
-  double reliability = 0;        ///< the localizer's own (ellipse x match score)
-  double reliability_paper = 0;  ///< ellipse only (eq. 11-12)
-  /// Optional xy covariance (m^2) and scan-match score: when has_covariance, the improved
-  /// model uses the standard deviation across the path instead of the whole ellipse (in
-  /// an aisle the ellipse is dominated by the along-track uncertainty, which does not
-  /// matter for line following).
-  bool has_covariance = false;
-  double cov_xx = 0, cov_xy = 0, cov_yy = 0;
-  double match_score = 1.0;
+  double x = 0, y = 0, yaw = 0;             ///< pose of base_link in map, m and rad
+  double cov_xx = 0, cov_xy = 0, cov_yy = 0;  ///< xy covariance of the pose, m^2
+  /// Fraction of beams that agree with the map, [0, 1]; NaN when the source does not say
+  /// (amcl): the improved reliability then applies no match factor.
+  double match_score = NAN;
 };
 
 enum class NavPhase { Idle = 0, Following = 1, Turning = 2, Dwelling = 3, Stopping = 4, Done = 5 };
@@ -120,6 +80,7 @@ struct NavOutput {
   int leg = 0;
   double along = 0;      ///< m along the current leg (from the laser pose)
   double yaw_vision = 0, yaw_laser = 0, yaw_fused = 0, lateral_fused = 0;
+  double lateral_laser = NAN;  ///< m, the laser pose's signed distance from the current path (+ left); NaN without a laser sample
   double weight_vision = 0, weight_laser = 0;
   double share_vision = 0;  ///< share of the vision in the fused yaw (reliability x precision), [0,1]
   bool vision_fresh = false, laser_fresh = false, vision_gated = false, laser_gated = false;
@@ -182,19 +143,55 @@ void lineFollowTarget(double yaw, double v_cruise, const NavigationParams& p, do
 void correctCommand(double v_in, double w_in, double fused_yaw, bool fused_valid, const NavigationParams& p,
                     double* v_out, double* w_out);
 
-/** The whole navigation core: route progress, fusion, control, safety. */
+/**
+ * The paper's laser reliability (eq. 11-12, sign fixed): from the size of the pose's xy
+ * error ellipse sqrt(major^2 + minor^2) between laser_r_min (R = 1) and laser_r_max (R = 0).
+ * 0 for a non-finite covariance.
+ */
+double laserReliabilityPaper(const LaserInput& l, const NavigationParams& p);
+
+/**
+ * The improved laser reliability: the pose's standard deviation across `path` (what line
+ * following needs; in an aisle the ellipse is dominated by the along-track spread) between
+ * laser_ct_std_min (R = 1) and laser_ct_std_max (R = 0), times the match factor
+ * clamp((match - laser_match_min) / (laser_match_good - laser_match_min), 0, 1) (1 when the
+ * match score is unknown). `*precision` (may be null) gets 1 / max(std, laser_ct_std_min,
+ * 1e-4)^2 when precision_weighting is on, else 1.
+ */
+double laserReliabilityImproved(const LaserInput& l, const PathSegment& path, const NavigationParams& p,
+                                double* precision);
+
+/**
+ * True when the transit `path` leads into the aisle whose navigation line is `next`: it ends
+ * within 5 cm of that line's start and points along it (within 2 degrees).
+ */
+bool leadsInto(const PathSegment& path, const PathSegment& next);
+
+/**
+ * The whole navigation core: route progress, the two samples, the fusion, the control law.
+ * One step() is the rule book in order: leg progress (monitoring points, leg end), the laser
+ * and vision samples for the current leg, the fusion of the sources the leg allows, and the
+ * control law on the fused yaw.
+ */
 class Navigator {
  public:
+  /** `route` is a specification (route.h); it is expanded with params.nav_fraction. */
   Navigator(const NavigationParams& params, const std::vector<RouteLeg>& route);
 
-  void setParams(const NavigationParams& params);  ///< validated; takes effect next step
+  /** Validated; takes effect next step. A new nav_fraction re-expands the route in place
+   *  (same legs, the transits' ends moved with the navigation lines). */
+  void setParams(const NavigationParams& params);
   const NavigationParams& params() const { return params_; }
-  void setRoute(const std::vector<RouteLeg>& route);  ///< restarts at leg 0 (throws if empty)
+  /** Restarts at leg 0. Throws RouteError for an empty or unusable route. */
+  void setRoute(const std::vector<RouteLeg>& route);
+  /** The expanded legs being driven (transits with way points replaced by straight legs). */
   const std::vector<RouteLeg>& route() const { return route_; }
+  const std::vector<RouteLeg>& routeSpec() const { return spec_; }
 
   void setVision(const VisionInput& v) { vision_ = v; }
   void setLaser(const LaserInput& l) { laser_ = l; }
   void setYawRate(double w) { yaw_rate_ = w; }
+  double yawRate() const { return yaw_rate_; }
 
   /** One control step at time `now` (s) after `dt` (s) since the previous one. */
   NavOutput step(double now, double dt);
@@ -203,8 +200,23 @@ class Navigator {
   bool done() const { return leg_ >= static_cast<int>(route_.size()); }
 
  private:
+  /// The current leg's geometry, computed once per step.
+  struct LegView {
+    const RouteLeg* leg;
+    PathSegment path;
+    double length;
+  };
+  YawSample laserSample(const LegView& lv, double now, double* along, bool* outside) const;
+  void updateProgress(const YawSample& laser, double laser_along, bool laser_usable, double dt);
+  const RouteLeg* approachedAisle(const LegView& lv, const YawSample& laser) const;
+  YawSample visionSample(const RouteLeg* seen) const;
+  FusionMode allowedSources(const LegView& lv, bool approach_seen, bool laser_usable) const;
+  NavOutput control(const FusedYaw& f, const LegView& lv, double dt, NavOutput out);
+  NavOutput finish(double v_target, double w_target, double dt, NavPhase phase, const std::string& why,
+                   NavOutput out);
+
   NavigationParams params_;
-  std::vector<RouteLeg> route_;
+  std::vector<RouteLeg> spec_, route_;
   VisionInput vision_;
   LaserInput laser_;
   double yaw_rate_ = 0;

@@ -87,10 +87,6 @@ void LocalizerParams::validate() const {
   req(fin(lost_xy_std) && lost_xy_std > converged_xy_std, "lost_xy_std", "must be > converged_xy_std");
   req(fin(lost_likelihood_ratio) && lost_likelihood_ratio >= 0 && lost_likelihood_ratio < 1, "lost_likelihood_ratio",
       "must be in [0, 1)");
-  req(fin(r_min) && r_min >= 0, "r_min", "must be >= 0");
-  req(fin(r_max) && r_max > r_min, "r_max", "must be > r_min");
-  req(fin(match_min) && match_min >= 0 && match_min <= 1, "match_min", "must be in [0, 1]");
-  req(fin(match_good) && match_good >= match_min && match_good <= 1, "match_good", "must be in [match_min, 1]");
 }
 
 bool LocalizerParams::needsReinit(const LocalizerParams& a, const LocalizerParams& b) {
@@ -658,10 +654,6 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
     e.beams_used = static_cast<int>(ex_.size());
     e.match_score = matchScore(e.pose);
     e.state = state_;
-    e.reliability = state_ == State::Tracking
-                        ? laserReliability(e.ellipse_major, e.ellipse_minor, params_.r_min, params_.r_max,
-                                           e.match_score, params_.match_min, params_.match_good)
-                        : 0.0;
     return e;
   }
 
@@ -782,10 +774,6 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   e.match_score = matchScore(e.pose);
   updateState(e.match_score, e.ellipse_major, std::sqrt(std::max(0.0, e.covariance(2, 2))), moved_update);
   e.state = state_;
-  e.reliability = state_ == State::Tracking
-                      ? laserReliability(e.ellipse_major, e.ellipse_minor, P.r_min, P.r_max, e.match_score,
-                                         P.match_min, P.match_good)
-                      : 0.0;
   last_ = e;
   return e;
 }

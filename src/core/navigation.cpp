@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "composite_nav/angles.h"
+#include "composite_nav/params/table.h"
 
 namespace composite_nav {
 
@@ -23,34 +24,54 @@ constexpr double kApproachMaxHeading = 20.0 * M_PI / 180.0;  // rad
 }  // namespace
 
 void NavigationParams::validate() const {
-  require(stale_timeout > 0, "stale_timeout must be > 0");
-  require(min_reliability > 0 && min_reliability < 1, "min_reliability must be in (0, 1)");
-  require(gate_yaw > 0, "gate_yaw must be > 0");
-  require(gate_max_coast >= 0, "gate_max_coast must be >= 0");
-  require(smoothing_tau >= 0, "smoothing_tau must be >= 0");
-  require(nav_fraction > 0 && nav_fraction < 0.5, "nav_fraction must be in (0, 0.5)");
-  require(lookahead > 0, "lookahead must be > 0");
-  require(max_vel_x > 0 && max_vel_theta > 0, "max_vel_x and max_vel_theta must be > 0");
-  require(acc_lim_x > 0 && acc_lim_theta > 0, "acc_lim_x and acc_lim_theta must be > 0");
-  require(steer_gain > 0, "steer_gain must be > 0");
-  require(turn_in_place_yaw > 0 && turn_in_place_yaw < M_PI, "turn_in_place_yaw must be in (0, pi)");
-  require(turn_in_place_exit_yaw > 0 && turn_in_place_exit_yaw <= turn_in_place_yaw,
-          "turn_in_place_exit_yaw must be in (0, turn_in_place_yaw]");
-  require(goal_tolerance > 0, "goal_tolerance must be > 0");
-  require(aisle_end_zone >= 0, "aisle_end_zone must be >= 0");
-  require(vision_lateral_std > 0, "vision_lateral_std must be > 0");
-  require(laser_ct_std_min >= 0 && laser_ct_std_min < laser_ct_std_max, "need 0 <= laser_ct_std_min < laser_ct_std_max");
+  // Each field within its table range (navigation.def), then the relations between fields.
+#define CN_DOUBLE(n, d, lo, hi, g, desc) params::checkRange<double>("NavigationParams", #n, n, lo, hi);
+#define CN_INT(n, d, lo, hi, g, desc) params::checkRange<int>("NavigationParams", #n, n, lo, hi);
+#define CN_BOOL(n, d, g, desc)
+#define CN_ENUM(n, T, d, g, desc, labels) \
+  params::checkRange<int>("NavigationParams", #n, static_cast<int>(n), 0, params::labelCount(labels) - 1);
+#include "composite_nav/params/navigation.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+  require(turn_in_place_exit_yaw <= turn_in_place_yaw, "turn_in_place_exit_yaw must be <= turn_in_place_yaw");
+  require(laser_r_min < laser_r_max, "need laser_r_min < laser_r_max");
+  require(laser_ct_std_min < laser_ct_std_max, "need laser_ct_std_min < laser_ct_std_max");
   require(laser_match_min < laser_match_good, "need laser_match_min < laser_match_good");
 }
 
-PathSegment legPath(const RouteLeg& leg, double frac) {
-  PathSegment p{leg.x0, leg.y0, leg.x1, leg.y1};
-  if (leg.kind == RouteLeg::Kind::Transit) return p;
-  const double dx = leg.x1 - leg.x0, dy = leg.y1 - leg.y0, n = std::hypot(dx, dy);
-  if (!(n > 0)) throw std::invalid_argument("route leg has zero length");
-  const double nx = -dy / n, ny = dx / n;  // left normal
-  const double off = leg.line == NavLine::Left ? 0.5 * leg.width - frac * leg.width : -0.5 * leg.width + frac * leg.width;
-  return PathSegment{leg.x0 + off * nx, leg.y0 + off * ny, leg.x1 + off * nx, leg.y1 + off * ny};
+double laserReliabilityPaper(const LaserInput& l, const NavigationParams& p) {
+  double major = NAN, minor = NAN, angle = NAN;
+  errorEllipse(l.cov_xx, l.cov_xy, l.cov_yy, &major, &minor, &angle);
+  return laserReliability(major, minor, p.laser_r_min, p.laser_r_max);
+}
+
+double laserReliabilityImproved(const LaserInput& l, const PathSegment& path, const NavigationParams& p,
+                                double* precision) {
+  const double dx = path.x1 - path.x0, dy = path.y1 - path.y0, n = std::hypot(dx, dy);
+  const double nx = -dy / n, ny = dx / n;
+  const double var_ct = nx * nx * l.cov_xx + 2 * nx * ny * l.cov_xy + ny * ny * l.cov_yy;
+  if (precision) *precision = 1.0;
+  if (!std::isfinite(var_ct)) return 0.0;
+  const double sd = std::sqrt(std::max(0.0, var_ct));
+  const double r_ct = normalizeDecreasing(sd, p.laser_ct_std_min, p.laser_ct_std_max);
+  const double r_match =
+      std::isnan(l.match_score)
+          ? 1.0
+          : std::clamp((l.match_score - p.laser_match_min) / (p.laser_match_good - p.laser_match_min), 0.0, 1.0);
+  if (precision && p.precision_weighting) {
+    const double floor_sd = std::max(sd, std::max(p.laser_ct_std_min, 1e-4));
+    *precision = 1.0 / (floor_sd * floor_sd);
+  }
+  return r_ct * r_match;
+}
+
+bool leadsInto(const PathSegment& path, const PathSegment& next) {
+  const double dir = std::atan2(path.y1 - path.y0, path.x1 - path.x0);
+  const double ndir = std::atan2(next.y1 - next.y0, next.x1 - next.x0);
+  return std::abs(wrapAngle(dir - ndir)) < kApproachMaxAngle &&
+         std::hypot(next.x0 - path.x1, next.y0 - path.y1) < kApproachMaxGap;
 }
 
 FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, double now, double yaw_rate,
@@ -158,13 +179,17 @@ Navigator::Navigator(const NavigationParams& params, const std::vector<RouteLeg>
 
 void Navigator::setParams(const NavigationParams& params) {
   params.validate();
+  // Expand first: a nav_fraction that makes a transit degenerate is refused as a whole.
+  std::vector<RouteLeg> legs = spec_.empty() ? route_ : expandRoute(spec_, params.nav_fraction);
   params_ = params;
+  route_ = std::move(legs);
 }
 
 void Navigator::setRoute(const std::vector<RouteLeg>& route) {
-  if (route.empty()) throw std::invalid_argument("route is empty");
-  for (const auto& leg : route) legPath(leg, params_.nav_fraction);  // validates lengths
-  route_ = route;
+  std::vector<RouteLeg> legs = expandRoute(route, params_.nav_fraction);
+  for (const auto& leg : legs) legPath(leg, params_.nav_fraction);  // validates lengths
+  spec_ = route;
+  route_ = std::move(legs);
   leg_ = 0;
   next_stop_ = 0;
   dwell_until_ = -1;
@@ -174,143 +199,177 @@ void Navigator::setRoute(const std::vector<RouteLeg>& route) {
   fusion_.reset();
 }
 
-NavOutput Navigator::step(double now, double dt) {
+NavOutput Navigator::finish(double v_target, double w_target, double dt, NavPhase phase, const std::string& why,
+                            NavOutput out) {
+  cmd_.apply(v_target, w_target, dt, params_, &out.v, &out.w);
+  out.phase = phase;
+  out.reason = why;
+  return out;
+}
+
+// Rule: the laser is measured against the current leg's path (eq. 5 yaw, cross-track) and
+// rated by the selected reliability model. A pose inside a cage row is physically impossible:
+// the filter has jumped (a neighbouring aisle of the same width fits the scan as well), and
+// steering by it would drive the robot across the rows, so such a pose gives no sample.
+YawSample Navigator::laserSample(const LegView& lv, double now, double* along, bool* outside) const {
   const NavigationParams& P = params_;
-  NavOutput out;
-  out.leg = leg_;
-  auto finish = [&](double vt, double wt, NavPhase phase, const std::string& why) {
-    cmd_.apply(vt, wt, dt, P, &out.v, &out.w);
-    out.phase = phase;
-    out.reason = why;
-    return out;
-  };
-  if (done()) return finish(0, 0, NavPhase::Done, "route complete");
-
-  const RouteLeg& leg = route_[leg_];
-  const PathSegment path = legPath(leg, P.nav_fraction);
-  const double len = std::hypot(path.x1 - path.x0, path.y1 - path.y0);
-  const bool laser_fresh = laser_.valid && laser_.stamp >= 0 && now - laser_.stamp <= P.stale_timeout;
-
-  // A pose inside a cage row is physically impossible: the filter has jumped (a neighbouring
-  // aisle of the same width fits the scan as well). Steering by it would drive the robot
-  // across the rows, so the laser is dropped until its pose is back in the aisle.
-  bool laser_outside = false;
-  if (laser_fresh && leg.kind == RouteLeg::Kind::Aisle && leg.width > 0) {
+  const RouteLeg& leg = *lv.leg;
+  YawSample ls;
+  *along = 0;
+  *outside = false;
+  const bool fresh = laser_.valid && laser_.stamp >= 0 && now - laser_.stamp <= P.stale_timeout;
+  if (!fresh) return ls;
+  if (leg.kind == RouteLeg::Kind::Aisle && leg.width > 0) {
     const double dx = leg.x1 - leg.x0, dy = leg.y1 - leg.y0, n = std::hypot(dx, dy);
     const double ct_centre = (-(laser_.x - leg.x0) * dy + (laser_.y - leg.y0) * dx) / n;
-    laser_outside = std::abs(ct_centre) > 0.5 * leg.width;
+    *outside = std::abs(ct_centre) > 0.5 * leg.width;
   }
-  out.laser_outside_aisle = laser_outside;
+  if (*outside) return ls;
+  const LaserYawResult lr = laserYaw(laser_.x, laser_.y, laser_.yaw, lv.path, P.lookahead);
+  *along = lr.along;
+  ls.valid = true;
+  ls.yaw = lr.yaw;
+  ls.lateral = lr.cross_track;
+  ls.reliability = P.reliability_model == VisionReliabilityModel::Paper
+                       ? laserReliabilityPaper(laser_, P)
+                       : laserReliabilityImproved(laser_, lv.path, P, &ls.precision);
+  ls.stamp = laser_.stamp;
+  return ls;
+}
 
-  YawSample ls;
-  double laser_along = 0;
-  if (laser_fresh && !laser_outside) {
-    const LaserYawResult lr = laserYaw(laser_.x, laser_.y, laser_.yaw, path, P.lookahead);
-    laser_along = lr.along;
-    ls.valid = true;
-    ls.yaw = lr.yaw;
-    ls.lateral = lr.cross_track;
-    if (P.reliability_model == VisionReliabilityModel::Paper) {
-      ls.reliability = laser_.reliability_paper;
-    } else if (laser_.has_covariance) {
-      const double dx = path.x1 - path.x0, dy = path.y1 - path.y0, n = std::hypot(dx, dy);
-      const double nx = -dy / n, ny = dx / n;
-      const double var_ct = nx * nx * laser_.cov_xx + 2 * nx * ny * laser_.cov_xy + ny * ny * laser_.cov_yy;
-      const double r_ct = normalizeDecreasing(std::sqrt(std::max(0.0, var_ct)), P.laser_ct_std_min, P.laser_ct_std_max);
-      const double r_match = std::clamp((laser_.match_score - P.laser_match_min) / (P.laser_match_good - P.laser_match_min), 0.0, 1.0);
-      ls.reliability = r_ct * r_match;
-      if (P.precision_weighting) {
-        const double sd = std::max(std::sqrt(std::max(0.0, var_ct)), std::max(P.laser_ct_std_min, 1e-4));
-        ls.precision = 1.0 / (sd * sd);
-      }
-    } else {
-      ls.reliability = laser_.reliability;
-    }
-    ls.stamp = laser_.stamp;
-  }
-  const bool laser_usable = ls.valid && ls.reliability >= P.min_reliability;
-  // Progress from a new laser pose while the laser is usable (laser_only: whenever it is
-  // valid, it is that baseline's only source), dead reckoning otherwise. A lost filter's
-  // along-track runs off: in mixed_house a vision_only robot declared the waterlogged aisle
-  // done 1.9 m before its end. Within the stale timeout an old pose would hold the progress
-  // back (0.2 m at 0.4 m/s and 0.5 s) while the robot moves on.
+// Rule: progress along the leg comes from each new laser pose while the laser is usable
+// (laser_only: whenever it is valid, that baseline's only source), and from dead reckoning
+// on the commanded speed otherwise. A lost filter's along-track runs off, and within the
+// stale timeout an old pose would hold the progress back while the robot moves on.
+void Navigator::updateProgress(const YawSample& ls, double laser_along, bool laser_usable, double dt) {
   const bool new_pose = ls.valid && laser_.stamp != last_laser_stamp_;
-  if (new_pose && (P.mode == FusionMode::LaserOnly || laser_usable))
+  if (new_pose && (params_.mode == FusionMode::LaserOnly || laser_usable))
     last_along_ = laser_along;
   else
     last_along_ += cmd_.v() * dt;
   if (ls.valid) last_laser_stamp_ = laser_.stamp;
+}
+
+// Rule: on a transit that leads straight into the next aisle (leadsInto), the camera already
+// looks down that aisle once the robot faces along it (by the laser's heading): that aisle's
+// vision may be used. Right after a corner the camera still faces the cross aisle, and what
+// it takes for aisle edges there must not keep the robot from turning.
+const RouteLeg* Navigator::approachedAisle(const LegView& lv, const YawSample& ls) const {
+  if (lv.leg->kind != RouteLeg::Kind::Transit || leg_ + 1 >= static_cast<int>(route_.size()) ||
+      route_[leg_ + 1].kind != RouteLeg::Kind::Aisle)
+    return nullptr;
+  const PathSegment np = legPath(route_[leg_ + 1], params_.nav_fraction);
+  const double dir = std::atan2(lv.path.y1 - lv.path.y0, lv.path.x1 - lv.path.x0);
+  const bool facing = ls.valid && std::abs(wrapAngle(laser_.yaw - dir)) < kApproachMaxHeading;
+  return leadsInto(lv.path, np) && facing ? &route_[leg_ + 1] : nullptr;
+}
+
+// Rule: the vision sample is the latest observation's yaw and offset of the navigation line
+// that `seen` (the aisle in view, or null) prescribes, rated by the selected model. Its
+// precision enters only when the laser's does too (improved model), else eq. 13 mixes by
+// reliability alone.
+YawSample Navigator::visionSample(const RouteLeg* seen) const {
+  const NavigationParams& P = params_;
+  YawSample vs;
+  if (seen == nullptr || !vision_.valid) return vs;
+  const int k = static_cast<int>(seen->line);
+  vs.valid = true;
+  vs.yaw = vision_.yaw[k];
+  vs.lateral = vision_.lateral[k];
+  vs.reliability = P.reliability_model == VisionReliabilityModel::Paper ? vision_.reliability_paper : vision_.reliability;
+  if (P.reliability_model != VisionReliabilityModel::Paper && P.precision_weighting)
+    vs.precision = 1.0 / (P.vision_lateral_std * P.vision_lateral_std);
+  vs.stamp = vision_.stamp;
+  return vs;
+}
+
+// Rule: where no aisle is visible the laser steers alone: on transits (until the vision of an
+// approached aisle sees it) and in the aisle-end zone, where the aisle's end lies inside the
+// camera's view. In the end zone the vision still finishes the aisle when the laser is
+// unusable there (lost in water, outside the aisle), rather than the robot stopping short.
+FusionMode Navigator::allowedSources(const LegView& lv, bool approach_seen, bool laser_usable) const {
+  const bool transit_on_laser = lv.leg->kind == RouteLeg::Kind::Transit && !approach_seen;
+  const bool end_zone = lv.leg->kind == RouteLeg::Kind::Aisle && last_along_ > lv.length - params_.aisle_end_zone;
+  if (transit_on_laser || (end_zone && laser_usable)) return FusionMode::LaserOnly;
+  return params_.mode;
+}
+
+// Rule: the control law on the fused yaw. No fused value: ramp down to a stop and say why,
+// except in the aisle-end zone, where the vision ends by design: there the robot drives the
+// rest of the zone straight on odometry at half speed (at most aisle_end_zone metres blind,
+// never on a transit). A fused yaw beyond turn_in_place_yaw turns the robot in place until
+// it is below turn_in_place_exit_yaw (hysteresis: leaving at the entry threshold drove the
+// rest of a corner as an arc and entered the next aisle off its line). Otherwise pure pursuit.
+NavOutput Navigator::control(const FusedYaw& f, const LegView& lv, double dt, NavOutput out) {
+  const NavigationParams& P = params_;
+  if (!f.valid) {
+    turning_ = false;
+    if (P.end_zone_dead_reckoning && lv.leg->kind == RouteLeg::Kind::Aisle && last_along_ > lv.length - P.aisle_end_zone)
+      return finish(0.5 * P.max_vel_x, 0, dt, NavPhase::Following,
+                    "aisle end: no usable source, odometry to the end (half speed)", out);
+    return finish(0, 0, dt, NavPhase::Stopping, "no usable source: " + f.reason, out);
+  }
+  turning_ = std::abs(f.yaw) > (turning_ ? P.turn_in_place_exit_yaw : P.turn_in_place_yaw);
+  if (turning_) {
+    const double wt = -std::copysign(P.max_vel_theta * std::min(1.0, std::abs(f.yaw)), f.yaw);
+    return finish(0, wt, dt, NavPhase::Turning, "turning towards the path", out);
+  }
+  double vt, wt;
+  lineFollowTarget(f.yaw, P.max_vel_x, P, &vt, &wt);
+  return finish(vt, wt, dt, NavPhase::Following, f.reason, out);
+}
+
+NavOutput Navigator::step(double now, double dt) {
+  const NavigationParams& P = params_;
+  NavOutput out;
+  out.leg = leg_;
+  if (done()) return finish(0, 0, dt, NavPhase::Done, "route complete", out);
+
+  const RouteLeg& leg = route_[leg_];
+  LegView lv{&leg, legPath(leg, P.nav_fraction), 0.0};
+  lv.length = std::hypot(lv.path.x1 - lv.path.x0, lv.path.y1 - lv.path.y0);
+
+  // 1. The laser sample and the progress along the leg.
+  double laser_along = 0;
+  bool outside = false;
+  const YawSample ls = laserSample(lv, now, &laser_along, &outside);
+  const bool laser_usable = ls.valid && ls.reliability >= P.min_reliability;
+  out.laser_outside_aisle = outside;
+  updateProgress(ls, laser_along, laser_usable, dt);
   out.along = last_along_;
   out.yaw_laser = ls.yaw;
+  if (ls.valid) out.lateral_laser = ls.lateral;
 
-  // Leg progress: monitoring points, then the leg's end.
+  // 2. Leg progress: a monitoring point reached starts its dwell; the leg's end (within
+  // goal_tolerance) moves on to the next leg, whose progress the next laser pose sets.
   if (next_stop_ < leg.stops.size() && last_along_ >= leg.stops[next_stop_].first) {
     dwell_until_ = now + leg.stops[next_stop_].second;
     ++next_stop_;
   }
-  if (now < dwell_until_) return finish(0, 0, NavPhase::Dwelling, "monitoring point");
-  if (last_along_ >= len - P.goal_tolerance) {
+  if (now < dwell_until_) return finish(0, 0, dt, NavPhase::Dwelling, "monitoring point", out);
+  if (last_along_ >= lv.length - P.goal_tolerance) {
     ++leg_;
     next_stop_ = 0;
     last_along_ = 0;
-    last_laser_stamp_ = -1;  // the next step takes the progress on the new leg from the laser
+    last_laser_stamp_ = -1;
     fusion_.reset();
     out.leg = leg_;
-    if (done()) return finish(0, 0, NavPhase::Done, "route complete");
-    return finish(cmd_.v(), 0, NavPhase::Following, "next leg");
+    if (done()) return finish(0, 0, dt, NavPhase::Done, "route complete", out);
+    return finish(cmd_.v(), 0, dt, NavPhase::Following, "next leg", out);
   }
 
-  YawSample vs;
-  // The vision is used on an aisle leg from a look-ahead before its start on: a robot
-  // standing at the start whose first laser pose lands a centimetre behind it must still
-  // see (with `>= 0` a vision_only robot waited there forever, depending on the seed).
+  // 3. The vision sample: on an aisle from a look-ahead before its start (a robot at the
+  // start whose first laser pose lands just behind it must still see), or of the aisle a
+  // transit leads into.
   const bool in_aisle = leg.kind == RouteLeg::Kind::Aisle && last_along_ >= -P.lookahead;
-  // On a transit that leads straight into the next aisle the camera already looks down
-  // that aisle: its vision is used whenever valid. Driven on the laser alone, the robot
-  // entered the waterlogged aisle 2 of mixed_house 0.26 m off its line and the first
-  // metres of the aisle were spent correcting (the largest error of that scenario, in
-  // every mode).
-  const RouteLeg* approach = nullptr;
-  if (leg.kind == RouteLeg::Kind::Transit && leg_ + 1 < static_cast<int>(route_.size()) &&
-      route_[leg_ + 1].kind == RouteLeg::Kind::Aisle) {
-    const PathSegment np = legPath(route_[leg_ + 1], P.nav_fraction);
-    const double dir = std::atan2(path.y1 - path.y0, path.x1 - path.x0);
-    const double ndir = std::atan2(np.y1 - np.y0, np.x1 - np.x0);
-    const bool collinear = std::abs(wrapAngle(dir - ndir)) < kApproachMaxAngle &&
-                           std::hypot(np.x0 - path.x1, np.y0 - path.y1) < kApproachMaxGap;
-    // Only once the camera looks down the aisle (by the laser's heading): right after a
-    // corner it still faces the cross aisle, and what it took for aisle edges there
-    // (mixed_house: R = 0.4, yaw -0.19 while facing 90 degrees off) kept the robot from
-    // turning.
-    const bool facing = ls.valid && std::abs(wrapAngle(laser_.yaw - dir)) < kApproachMaxHeading;
-    if (collinear && facing) approach = &route_[leg_ + 1];
-  }
-  const RouteLeg* seen = in_aisle ? &leg : approach;
+  const RouteLeg* approach = approachedAisle(lv, ls);
   out.approach = approach != nullptr;
-  if (seen != nullptr && vision_.valid) {
-    const int k = static_cast<int>(seen->line);
-    vs.valid = true;
-    vs.yaw = vision_.yaw[k];
-    vs.lateral = vision_.lateral[k];
-    vs.reliability = P.reliability_model == VisionReliabilityModel::Paper ? vision_.reliability_paper : vision_.reliability;
-    // Precision only when the laser gives one too (improved model with a covariance);
-    // otherwise both stay 1 and eq. 13 mixes by reliability alone.
-    if (P.reliability_model != VisionReliabilityModel::Paper && P.precision_weighting && laser_.has_covariance)
-      vs.precision = 1.0 / (P.vision_lateral_std * P.vision_lateral_std);
-    vs.stamp = vision_.stamp;
-  }
+  const YawSample vs = visionSample(in_aisle ? &leg : approach);
   out.yaw_vision = vs.yaw;
 
+  // 4. The fusion of what this place allows.
   NavigationParams fp = P;
-  // Aisle ends and transits between aisles: no aisle is visible, the laser alone steers.
-  // In the aisle-end zone too, unless the laser is unusable there (lost in water, outside
-  // the aisle): then the vision, still valid and rated, finishes the aisle rather than the
-  // robot stopping a metre before its end.
-  // On the approach to an aisle the vision joins as soon as it sees the aisle (vision_only
-  // steers by it alone then); until it does, the laser drives as on any transit.
-  const bool transit_on_laser = leg.kind == RouteLeg::Kind::Transit && !(approach != nullptr && vs.valid);
-  if (transit_on_laser || (leg.kind == RouteLeg::Kind::Aisle && last_along_ > len - P.aisle_end_zone && laser_usable))
-    fp.mode = FusionMode::LaserOnly;
+  fp.mode = allowedSources(lv, approach != nullptr && vs.valid, laser_usable);
   bool vg = false, lg = false;
   const FusedYaw f = fusion_.step(vs, ls, now, yaw_rate_, fp, &vg, &lg);
   out.vision_gated = vg;
@@ -324,24 +383,9 @@ NavOutput Navigator::step(double now, double dt) {
   out.yaw_fused = f.yaw;
   out.lateral_fused = f.lateral;
   out.dominant = f.dominant;
-  if (!f.valid) {
-    turning_ = false;
-    // In the aisle-end zone the vision is expected to end (the aisle ends inside its view);
-    // with the laser unusable too, the robot drives the rest of the zone straight on its
-    // odometry (progress by dead reckoning) instead of stopping short of the aisle's end.
-    // At most aisle_end_zone metres blind, and never on a transit.
-    if (P.end_zone_dead_reckoning && leg.kind == RouteLeg::Kind::Aisle && last_along_ > len - P.aisle_end_zone)
-      return finish(0.5 * P.max_vel_x, 0, NavPhase::Following, "aisle end: no usable source, odometry to the end (half speed)");
-    return finish(0, 0, NavPhase::Stopping, "no usable source: " + f.reason);
-  }
-  turning_ = std::abs(f.yaw) > (turning_ ? P.turn_in_place_exit_yaw : P.turn_in_place_yaw);
-  if (turning_) {
-    const double wt = -std::copysign(P.max_vel_theta * std::min(1.0, std::abs(f.yaw)), f.yaw);
-    return finish(0, wt, NavPhase::Turning, "turning towards the path");
-  }
-  double vt, wt;
-  lineFollowTarget(f.yaw, P.max_vel_x, P, &vt, &wt);
-  return finish(vt, wt, NavPhase::Following, f.reason);
+
+  // 5. The control law.
+  return control(f, lv, dt, out);
 }
 
 }  // namespace composite_nav

@@ -1,11 +1,13 @@
-// Fusion nodelet: vision observation + laser yaw + odometry in, cmd_vel + FusionState +
-// diagnostics out. All fusion and control is in composite_nav::Navigator; this file maps
-// the config, converts and checks messages, steps the core on a ROS-time timer (so it
-// works with /clock) under one mutex, and publishes.
+// Fusion nodelet: vision observation + localizer status (or amcl_pose) + odometry in,
+// cmd_vel + FusionState + diagnostics out. All fusion and control is in
+// composite_nav::Navigator, fed through the same input functions as the Python closed loop
+// (navigator_inputs.h); this file maps the config, converts and checks messages, steps the
+// core on a ROS-time timer (so it works with /clock) under one mutex, and publishes.
 #include <composite_nav/AisleObservation.h>
 #include <composite_nav/FusionConfig.h>
 #include <composite_nav/FusionState.h>
-#include <composite_nav/LaserYaw.h>
+#include <composite_nav/LocalizerStatus.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
 #include <geometry_msgs/Twist.h>
@@ -20,6 +22,8 @@
 #include <mutex>
 
 #include "composite_nav/navigation.h"
+#include "composite_nav/navigator_inputs.h"
+#include "composite_nav/ros/messages.h"
 #include "composite_nav/ros/route_io.h"
 
 namespace composite_nav {
@@ -29,33 +33,35 @@ namespace {
 // the core struct.
 NavigationParams paramsFromConfig(const FusionConfig& c) {
   NavigationParams p;
-  p.mode = static_cast<FusionMode>(c.mode);
-  p.reliability_model = static_cast<VisionReliabilityModel>(c.reliability_model);
-  p.stale_timeout = c.stale_timeout;
-  p.min_reliability = c.min_reliability;
-  p.gating = c.gating;
-  p.gate_yaw = c.gate_yaw;
-  p.gate_max_coast = c.gate_max_coast;
-  p.smoothing_tau = c.smoothing_tau;
-  p.nav_fraction = c.nav_fraction;
-  p.lookahead = c.lookahead;
-  p.max_vel_x = c.max_vel_x;
-  p.max_vel_theta = c.max_vel_theta;
-  p.acc_lim_x = c.acc_lim_x;
-  p.acc_lim_theta = c.acc_lim_theta;
-  p.steer_gain = c.steer_gain;
-  p.turn_in_place_yaw = c.turn_in_place_yaw;
-  p.turn_in_place_exit_yaw = c.turn_in_place_exit_yaw;
-  p.end_zone_dead_reckoning = c.end_zone_dead_reckoning;
-  p.goal_tolerance = c.goal_tolerance;
-  p.aisle_end_zone = c.aisle_end_zone;
-  p.laser_ct_std_min = c.laser_ct_std_min;
-  p.laser_ct_std_max = c.laser_ct_std_max;
-  p.laser_match_min = c.laser_match_min;
-  p.laser_match_good = c.laser_match_good;
-  p.precision_weighting = c.precision_weighting;
-  p.vision_lateral_std = c.vision_lateral_std;
+#define CN_DOUBLE(n, ...) p.n = c.n;
+#define CN_INT(n, ...) p.n = c.n;
+#define CN_BOOL(n, ...) p.n = c.n;
+#define CN_ENUM(n, T, ...) p.n = static_cast<T>(c.n);
+#include "composite_nav/params/navigation.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
   return p;
+}
+
+// ~variant: the variant's preset values go to the parameter server for every tunable the
+// user did not set, before the reconfigure server reads it; explicit values win.
+void applyVariantDefaults(ros::NodeHandle& pnh, Variant v) {
+  const NavigationParams p = navigationPreset(v);
+#define CN_DOUBLE(n, ...) \
+  if (!pnh.hasParam(#n)) pnh.setParam(#n, p.n);
+#define CN_INT(n, ...) \
+  if (!pnh.hasParam(#n)) pnh.setParam(#n, p.n);
+#define CN_BOOL(n, ...) \
+  if (!pnh.hasParam(#n)) pnh.setParam(#n, p.n);
+#define CN_ENUM(n, ...) \
+  if (!pnh.hasParam(#n)) pnh.setParam(#n, static_cast<int>(p.n));
+#include "composite_nav/params/navigation.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
 }
 
 const char* phaseName(NavPhase p) {
@@ -71,7 +77,6 @@ const char* phaseName(NavPhase p) {
 }
 
 bool finite(double x) { return std::isfinite(x); }
-bool unitInterval(double x) { return std::isfinite(x) && x >= 0.0 && x <= 1.0; }
 
 // Stamps more than this ahead of ros::Time::now() are rejected (clock skew between
 // machines stays well below it; a bag replayed without --clock does not).
@@ -84,15 +89,24 @@ class FusionNodelet : public nodelet::Nodelet {
   void onInit() override {
     ros::NodeHandle& nh = getNodeHandle();
     ros::NodeHandle& pnh = getPrivateNodeHandle();
+    std::string variant = "improved";
+    pnh.param<std::string>("variant", variant, variant);
+    try {
+      applyVariantDefaults(pnh, variantFromString(variant));
+    } catch (const std::exception& e) {
+      NODELET_FATAL("fusion: ~variant: %s", e.what());
+      throw;
+    }
     std::vector<RouteLeg> route;
     try {
-      route = loadRoute(pnh);
+      route = ros_conv::loadRoute(pnh);
+      navigator_ = std::make_unique<Navigator>(NavigationParams{}, route);
     } catch (const std::exception& e) {
       NODELET_FATAL("fusion: no usable route, not starting: %s", e.what());
       throw;  // a nodelet without a route must not drive; the manager reports the load failure
     }
-    navigator_ = std::make_unique<Navigator>(NavigationParams{}, route);
-    NODELET_INFO("fusion: route with %zu legs", route.size());
+    NODELET_INFO("fusion: %s variant, route of %zu legs (%zu after expanding transits)", variant.c_str(), route.size(),
+                 navigator_->route().size());
 
     cmd_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 5);
     state_pub_ = nh.advertise<FusionState>("fusion", 10);
@@ -108,17 +122,18 @@ class FusionNodelet : public nodelet::Nodelet {
 
     vision_sub_ = nh.subscribe("aisle_observation", 5, &FusionNodelet::onVision, this,
                                ros::TransportHints().tcpNoDelay());
-    laser_sub_ = nh.subscribe("laser_yaw", 5, &FusionNodelet::onLaser, this, ros::TransportHints().tcpNoDelay());
+    std::string laser_source = "localizer";
+    pnh.param<std::string>("laser_source", laser_source, laser_source);
+    if (laser_source == "amcl") {
+      laser_sub_ = nh.subscribe("amcl_pose", 5, &FusionNodelet::onAmclPose, this, ros::TransportHints().tcpNoDelay());
+    } else if (laser_source == "localizer") {
+      laser_sub_ = nh.subscribe("localizer_status", 5, &FusionNodelet::onLaser, this, ros::TransportHints().tcpNoDelay());
+    } else {
+      NODELET_FATAL("fusion: ~laser_source must be localizer or amcl, got '%s'", laser_source.c_str());
+      throw std::invalid_argument("~laser_source");
+    }
     odom_sub_ = nh.subscribe("odom", 10, &FusionNodelet::onOdom, this, ros::TransportHints().tcpNoDelay());
     cmd_in_sub_ = nh.subscribe("cmd_vel_in", 5, &FusionNodelet::onCmdIn, this, ros::TransportHints().tcpNoDelay());
-  }
-
-  std::vector<RouteLeg> loadRoute(ros::NodeHandle& pnh) {
-    XmlRpc::XmlRpcValue v;
-    std::string file;
-    if (pnh.getParam("route", v)) return ros_conv::routeFromXmlRpc(v);
-    if (pnh.getParam("route_file", file) && !file.empty()) return ros_conv::routeFromYamlFile(file);
-    throw std::invalid_argument("set ~route (list of legs) or ~route_file (YAML)");
   }
 
   void onReconfigure(FusionConfig& config, uint32_t /*level*/) {
@@ -158,13 +173,7 @@ class FusionNodelet : public nodelet::Nodelet {
     std::lock_guard<std::mutex> lock(mutex_);
     const double now = ros::Time::now().toSec();
     std::string problem = checkStamp(msg->header.stamp, last_vision_stamp_, now);
-    if (problem.empty() && msg->valid) {
-      for (int k = 0; k < 2; ++k)
-        if (!finite(msg->yaw_lookaheads[k]) || !finite(msg->lateral_offsets[k]))
-          problem = "non-finite yaw_lookaheads/lateral_offsets";
-      if (!unitInterval(msg->reliability) || !unitInterval(msg->reliability_paper))
-        problem = "reliability outside [0, 1] or not finite";
-    }
+    if (problem.empty()) problem = ros_conv::checkObservation(*msg);
     if (!problem.empty()) {
       NODELET_ERROR_THROTTLE(5, "dropping aisle_observation: %s", problem.c_str());
       ++vision_dropped_;
@@ -173,19 +182,12 @@ class FusionNodelet : public nodelet::Nodelet {
     last_vision_stamp_ = msg->header.stamp;
     last_vision_rx_ = now;
     ++vision_count_;
-    VisionInput in;
-    in.stamp = msg->header.stamp.toSec();
-    in.valid = msg->valid;
-    if (msg->valid) {
-      for (int k = 0; k < 2; ++k) {
-        in.yaw[k] = msg->yaw_lookaheads[k];
-        in.lateral[k] = msg->lateral_offsets[k];
-      }
-      in.reliability = msg->reliability;
-      in.reliability_paper = msg->reliability_paper;
-    } else {
-      // Not steered by; the fusion treats the source as unavailable right away instead
-      // of using the previous observation until it goes stale.
+    YawMode yaw_mode = YawMode::LookAhead;
+    const VisionResult r = ros_conv::fromMsg(*msg, &yaw_mode);
+    // An invalid observation is not steered by: the navigator drops the vision at once
+    // instead of using the previous observation until it goes stale.
+    const VisionInput in = visionInput(r, msg->header.stamp.toSec(), yaw_mode);
+    if (!msg->valid) {
       ++vision_invalid_;
       NODELET_WARN_THROTTLE(5, "aisle_observation invalid (%s): vision not used", msg->reason.c_str());
     }
@@ -196,50 +198,46 @@ class FusionNodelet : public nodelet::Nodelet {
     }
   }
 
-  void onLaser(const LaserYawConstPtr& msg) {
+  void onLaser(const LocalizerStatusConstPtr& msg) {
     const ros::WallTime rx = ros::WallTime::now();  // for the latency debug log only
     std::lock_guard<std::mutex> lock(mutex_);
-    const double now = ros::Time::now().toSec();
-    std::string problem = checkStamp(msg->header.stamp, last_laser_stamp_, now);
-    if (problem.empty() && msg->valid) {
-      if (!finite(msg->pose.x) || !finite(msg->pose.y) || !finite(msg->pose.theta)) problem = "non-finite pose";
-      else if (!unitInterval(msg->reliability)) problem = "reliability outside [0, 1] or not finite";
+    if (!msg->valid) {
+      ++laser_invalid_;
+      NODELET_WARN_THROTTLE(5, "localizer_status invalid (%s): laser not used", msg->reason.c_str());
     }
+    useLaser(ros_conv::fromMsg(*msg), msg->header.stamp, ros_conv::checkStatus(*msg), "localizer_status", rx);
+  }
+
+  void onAmclPose(const geometry_msgs::PoseWithCovarianceStampedConstPtr& msg) {
+    const ros::WallTime rx = ros::WallTime::now();
+    std::lock_guard<std::mutex> lock(mutex_);
+    std::string problem;
+    for (double c : msg->pose.covariance)
+      if (!finite(c)) problem = "non-finite covariance";
+    const LocalizerEstimate e = ros_conv::fromAmclPose(*msg);
+    if (!finite(e.pose.x) || !finite(e.pose.y) || !finite(e.pose.yaw)) problem = "non-finite pose";
+    if (problem.empty() && (e.covariance(0, 0) < 0 || e.covariance(1, 1) < 0)) problem = "negative variance";
+    useLaser(e, msg->header.stamp, problem, "amcl_pose", rx);
+  }
+
+  // Called with mutex_ held: one path for both laser sources.
+  void useLaser(const LocalizerEstimate& e, const ros::Time& stamp, std::string problem, const char* topic,
+                const ros::WallTime& rx) {
+    const double now = ros::Time::now().toSec();
+    const std::string stamp_problem = checkStamp(stamp, last_laser_stamp_, now);
+    if (!stamp_problem.empty()) problem = stamp_problem;
     if (!problem.empty()) {
-      NODELET_ERROR_THROTTLE(5, "dropping laser_yaw: %s", problem.c_str());
+      NODELET_ERROR_THROTTLE(5, "dropping %s: %s", topic, problem.c_str());
       ++laser_dropped_;
       return;
     }
-    last_laser_stamp_ = msg->header.stamp;
+    last_laser_stamp_ = stamp;
     last_laser_rx_ = now;
     ++laser_count_;
-    LaserInput in;
-    in.stamp = msg->header.stamp.toSec();
-    in.valid = msg->valid;
-    if (msg->valid) {
-      in.x = msg->pose.x;
-      in.y = msg->pose.y;
-      in.yaw = msg->pose.theta;
-      // LaserYaw carries one reliability (eq. 11-12 with the sign fixed): both models use it.
-      in.reliability = msg->reliability;
-      in.reliability_paper = msg->reliability;
-      // The improved model uses the spread across the path, from the full covariance.
-      if (std::isfinite(msg->covariance[0]) && std::isfinite(msg->covariance[1]) && std::isfinite(msg->covariance[4]) &&
-          std::isfinite(msg->match_score)) {
-        in.has_covariance = true;
-        in.cov_xx = msg->covariance[0];
-        in.cov_xy = msg->covariance[1];
-        in.cov_yy = msg->covariance[4];
-        in.match_score = msg->state == LaserYaw::STATE_TRACKING ? msg->match_score : 0.0;
-      }
-    } else {
-      ++laser_invalid_;
-      NODELET_WARN_THROTTLE(5, "laser_yaw invalid (%s): laser not used", msg->reason.c_str());
-    }
-    navigator_->setLaser(in);
+    navigator_->setLaser(laserInput(e));
     if (step_on_input_) {
       stepAndPublish(now);
-      logLatency("laser_yaw", msg->header.stamp, rx);
+      logLatency(topic, stamp, rx);
     }
   }
 
@@ -325,6 +323,7 @@ class FusionNodelet : public nodelet::Nodelet {
     }
     last_out_ = out;
     last_reason_ = reason;
+    const double yaw_rate_used = navigator_->yawRate();
     ++steps_;
 
     geometry_msgs::Twist cmd;
@@ -349,6 +348,14 @@ class FusionNodelet : public nodelet::Nodelet {
     st->reason = reason;
     st->cmd_v = v;
     st->cmd_w = w;
+    st->phase = static_cast<uint8_t>(out.phase);
+    st->leg = out.leg;
+    st->along = out.along;
+    st->lateral_laser = out.lateral_laser;
+    st->dt = dt;
+    st->yaw_rate = yaw_rate_used;
+    st->vision_stamp = last_vision_stamp_;
+    st->laser_stamp = last_laser_stamp_;
     state_pub_.publish(st);
   }
 

@@ -1,12 +1,13 @@
-// Localizer nodelet (issue 4): LaserScan + tf odom->base_link + a grid map in; amcl_pose,
-// map->odom, particlecloud, composite_nav/LaserYaw and diagnostics out. All estimation is in
+// Localizer nodelet: LaserScan + tf odom->base_link + a grid map in; amcl_pose,
+// map->odom, particlecloud, composite_nav/LocalizerStatus and diagnostics out (amcl's
+// topics and tf, so it drops in for amcl). All estimation is in
 // composite_nav::Localizer (MRPT core, doc/LOCALIZER.md); this file maps the config, checks and
 // converts messages, looks up tf, serialises every core call under one mutex, and publishes.
 //
 // Bad input (malformed scans, scans older than the last, missing/late tf, bad maps, bad
 // initial poses) is dropped with an error throttled per cause that names the problem, counted
 // by cause in diagnostics, and never reaches the filter.
-#include <composite_nav/LaserYaw.h>
+#include <composite_nav/LocalizerStatus.h>
 #include <composite_nav/LocalizerConfig.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <dynamic_reconfigure/server.h>
@@ -36,8 +37,8 @@
 #include <vector>
 
 #include "composite_nav/grid_map.h"
-#include "composite_nav/laser_yaw.h"
 #include "composite_nav/localizer.h"
+#include "composite_nav/ros/messages.h"
 
 namespace composite_nav {
 
@@ -80,10 +81,6 @@ LocalizerParams paramsFromConfig(const LocalizerConfig& c) {
   p.lost_updates = c.lost_updates;
   p.lost_xy_std = c.lost_xy_std;
   p.lost_likelihood_ratio = c.lost_likelihood_ratio;
-  p.r_min = c.r_min;
-  p.r_max = c.r_max;
-  p.match_min = c.match_min;
-  p.match_good = c.match_good;
   p.seed = static_cast<unsigned>(c.seed);
   return p;
 }
@@ -147,26 +144,6 @@ class LocalizerNodelet : public nodelet::Nodelet {
     pnh.param("first_map_only", first_map_only_, false);
     pnh.param("publish_map", publish_map_, true);
 
-    // Inspection path for the eq. 5 yaw and the cross-track distance of laser_yaw.
-    have_path_ = pnh.hasParam("path_start_x") || pnh.hasParam("path_start_y") || pnh.hasParam("path_end_x") ||
-                 pnh.hasParam("path_end_y");
-    pnh.param("path_start_x", path_.x0, 0.0);
-    pnh.param("path_start_y", path_.y0, 0.0);
-    pnh.param("path_end_x", path_.x1, 1.0);
-    pnh.param("path_end_y", path_.y1, 0.0);
-    pnh.param("lookahead", lookahead_, 1.5);
-    if (have_path_) {
-      try {
-        laserYaw(path_.x0, path_.y0, 0.0, path_, lookahead_);
-      } catch (const std::exception& e) {
-        NODELET_ERROR("~path_start/_end or ~lookahead unusable (%s): laser_yaw yaw and cross_track will be NaN",
-                      e.what());
-        have_path_ = false;
-      }
-    } else {
-      NODELET_WARN("no ~path_start_x/_y, ~path_end_x/_y: laser_yaw yaw and cross_track will be NaN");
-    }
-
     // Initial pose (amcl names); the covariance defaults are amcl's.
     have_initial_ = pnh.hasParam("initial_pose_x") || pnh.hasParam("initial_pose_y") || pnh.hasParam("initial_pose_a");
     pnh.param("initial_pose_x", init_.x, 0.0);
@@ -190,7 +167,7 @@ class LocalizerNodelet : public nodelet::Nodelet {
 
     pose_pub_ = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>("amcl_pose", 5, true);
     cloud_pub_ = nh.advertise<geometry_msgs::PoseArray>("particlecloud", 2, true);
-    yaw_pub_ = nh.advertise<LaserYaw>("laser_yaw", 10);
+    status_pub_ = nh.advertise<LocalizerStatus>("localizer_status", 10);
 
     diag_.setHardwareID("composite_nav_localizer");
     diag_.add("localizer", this, &LocalizerNodelet::diagnose);
@@ -477,8 +454,8 @@ class LocalizerNodelet : public nodelet::Nodelet {
         drop("scan_out_of_order", b);
         return;
       }
-      // Not ready: the scan is fine but there is nothing to estimate yet; laser_yaw says so
-      // (valid = false, reliability 0) so the fusion sees the laser as unusable at scan rate.
+      // Not ready: the scan is fine but there is nothing to estimate yet; localizer_status
+      // says so (valid = false) so the fusion sees the laser as unusable at scan rate.
       std::string not_ready;
       if (!localizer_->hasMap())
         not_ready = "no map";
@@ -488,14 +465,14 @@ class LocalizerNodelet : public nodelet::Nodelet {
         last_scan_stamp_ = stamp;
         ++not_ready_;
         NODELET_WARN_THROTTLE(10, "localizer: %s", not_ready.c_str());
-        LaserYaw y;
+        LocalizerStatus y;
         y.header.stamp = stamp;
         y.header.frame_id = global_frame_;
         y.valid = false;
         y.reason = not_ready;
-        y.state = LaserYaw::STATE_UNINITIALIZED;
-        y.yaw = y.cross_track = y.ellipse_major = y.ellipse_minor = y.ellipse_angle = NAN;
-        yaw_pub_.publish(y);
+        y.state = LocalizerStatus::STATE_UNINITIALIZED;
+        y.ellipse_major = y.ellipse_minor = y.ellipse_angle = y.match_score = NAN;
+        status_pub_.publish(y);
         return;
       }
     }
@@ -572,33 +549,11 @@ class LocalizerNodelet : public nodelet::Nodelet {
       for (int j = 0; j < 3; ++j) pose->pose.covariance[idx[i] * 6 + idx[j]] = e.covariance(i, j);
     pose_pub_.publish(pose);
 
-    auto y = boost::make_shared<LaserYaw>();
+    auto y = boost::make_shared<LocalizerStatus>();
     y->header.stamp = stamp;
     y->header.frame_id = global_frame_;
-    y->valid = true;
-    y->reason = e.reason;
-    y->state = static_cast<uint8_t>(e.state);
-    y->pose.x = e.pose.x;
-    y->pose.y = e.pose.y;
-    y->pose.theta = e.pose.yaw;
-    for (int i = 0; i < 9; ++i) y->covariance[i] = e.covariance(i / 3, i % 3);
-    y->ellipse_major = e.ellipse_major;
-    y->ellipse_minor = e.ellipse_minor;
-    y->ellipse_angle = e.ellipse_angle;
-    y->particles = static_cast<uint32_t>(std::max(0, e.particles));
-    y->match_score = e.match_score;
-    y->reliability = fin(e.reliability) ? std::min(1.0, std::max(0.0, e.reliability)) : 0.0;
-    y->yaw = y->cross_track = NAN;
-    if (have_path_) {
-      try {
-        const LaserYawResult r = laserYaw(e.pose.x, e.pose.y, e.pose.yaw, path_, lookahead_);
-        y->yaw = r.yaw;
-        y->cross_track = r.cross_track;
-      } catch (const std::exception& ex) {
-        NODELET_ERROR_THROTTLE(5, "laser yaw not computed: %s", ex.what());
-      }
-    }
-    yaw_pub_.publish(y);
+    ros_conv::toMsg(e, y.get());
+    status_pub_.publish(y);
 
     if (e.filter_updated) publishCloud(stamp);
   }
@@ -637,7 +592,6 @@ class LocalizerNodelet : public nodelet::Nodelet {
     stat.add("state", toString(s));
     stat.add("particles", static_cast<int>(last_.valid ? last_.particles : 0));
     stat.add("match score", last_.valid ? last_.match_score : 0.0);
-    stat.add("reliability", last_.valid ? last_.reliability : 0.0);
     stat.add("ellipse major (m)", last_.valid ? last_.ellipse_major : 0.0);
     stat.add("last update reason", last_.reason);
     stat.add("filter update ms (last)", last_update_ms_);
@@ -671,9 +625,6 @@ class LocalizerNodelet : public nodelet::Nodelet {
   std::string odom_frame_, base_frame_, global_frame_;
   double transform_tolerance_ = 0.1;
   bool tf_broadcast_ = true, first_map_only_ = false, publish_map_ = true;
-  PathSegment path_;
-  double lookahead_ = 1.5;
-  bool have_path_ = false;
   bool have_initial_ = false, pending_init_ = false, have_pending_msg_ = false;
   Pose2 init_, pending_;
   double init_cov_[3] = {0.25, 0.25, 0.0685}, pending_cov_[3] = {0.25, 0.25, 0.0685};
@@ -687,7 +638,7 @@ class LocalizerNodelet : public nodelet::Nodelet {
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
-  ros::Publisher pose_pub_, cloud_pub_, yaw_pub_, map_pub_;
+  ros::Publisher pose_pub_, cloud_pub_, status_pub_, map_pub_;
   ros::Subscriber scan_sub_, map_sub_, initialpose_sub_;
   ros::ServiceServer global_srv_;
   diagnostic_updater::Updater diag_;

@@ -16,7 +16,9 @@
 #include <memory>
 #include <mutex>
 
+#include "composite_nav/navigator_inputs.h"
 #include "composite_nav/ros/conversions.h"
+#include "composite_nav/ros/messages.h"
 #include "composite_nav/vision.h"
 
 namespace composite_nav {
@@ -94,6 +96,17 @@ class VisionNodelet : public nodelet::Nodelet {
         for (int i = 0; i < 9; ++i) H_given_(i / 3, i % 3) = H[i];
         have_H_ = true;
       }
+    }
+    // ~variant: the variant's preset (the edge rule and the yaw) for what the user did not set.
+    std::string variant = "improved";
+    pnh.param<std::string>("variant", variant, variant);
+    try {
+      const VisionParams preset = visionPreset(variantFromString(variant));
+      if (!pnh.hasParam("edge_pairing")) pnh.setParam("edge_pairing", preset.edge_pairing);
+      if (!pnh.hasParam("yaw_mode")) pnh.setParam("yaw_mode", static_cast<int>(preset.yaw_mode));
+    } catch (const std::exception& e) {
+      NODELET_FATAL("vision: ~variant: %s", e.what());
+      throw;
     }
     pipeline_ = std::make_unique<VisionPipeline>(VisionParams{}, camera_);
 
@@ -218,33 +231,7 @@ class VisionNodelet : public nodelet::Nodelet {
     auto obs = boost::make_shared<AisleObservation>();
     obs->header.stamp = msg->header.stamp;
     obs->header.frame_id = base_frame_;
-    obs->valid = r.valid;
-    obs->reason = r.reason;
-    obs->nav_line = static_cast<uint8_t>(r.nav_line);
-    obs->yaw = r.yaw;
-    obs->yaw_line = r.yaw_line;
-    obs->yaw_lookahead = r.yaw_lookahead;
-    obs->lateral_offset = r.lateral_offset;
-    obs->aisle_width = r.aisle_width;
-    for (int k = 0; k < 2; ++k) {
-      obs->lateral_offsets[k] = r.lateral_offsets[k];
-      obs->yaw_lookaheads[k] = r.yaw_lookaheads[k];
-    }
-    obs->reliability = r.reliability;
-    obs->reliability_paper = r.reliability_paper;
-    obs->reliability_improved = r.reliability_improved;
-    obs->width_variance = r.width_variance;
-    obs->saturated_fraction = r.saturated_fraction;
-    obs->edge_parallelism = r.edge_parallelism;
-    obs->edge_residual = r.edge_residual;
-    obs->gamma = r.gamma;
-    obs->n_lines = static_cast<uint32_t>(r.n_lines);
-    for (int i = 0; i < 4; ++i) {
-      obs->left_edge[i] = r.left_edge[i];
-      obs->right_edge[i] = r.right_edge[i];
-      obs->left_nav[i] = r.left_nav[i];
-      obs->right_nav[i] = r.right_nav[i];
-    }
+    ros_conv::toMsg(r, pipeline_->params().yaw_mode, obs.get());
     obs_pub_.publish(obs);
     // Off by default (a disabled debug log costs one branch). test/bench/bench_latency.py
     // enables it to split its end-to-end latency into its own transport and the time

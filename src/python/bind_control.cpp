@@ -4,6 +4,8 @@
 #include <pybind11/stl.h>
 
 #include "composite_nav/navigation.h"
+#include "composite_nav/navigator_inputs.h"
+#include "composite_nav/route.h"
 
 namespace py = pybind11;
 using namespace composite_nav;
@@ -26,7 +28,10 @@ void bindControl(py::module_& m) {
       .def_readwrite("y1", &RouteLeg::y1)
       .def_readwrite("width", &RouteLeg::width)
       .def_readwrite("line", &RouteLeg::line)
-      .def_readwrite("stops", &RouteLeg::stops);
+      .def_readwrite("stops", &RouteLeg::stops)
+      .def_readwrite("via", &RouteLeg::via)
+      .def_readwrite("connect", &RouteLeg::connect)
+      .def_readwrite("source_line", &RouteLeg::source_line);
   py::class_<PathSegment>(m, "PathSegment")
       .def(py::init<>())
       .def_readwrite("x0", &PathSegment::x0)
@@ -34,16 +39,48 @@ void bindControl(py::module_& m) {
       .def_readwrite("x1", &PathSegment::x1)
       .def_readwrite("y1", &PathSegment::y1);
   m.def("leg_path", &legPath);
+  py::register_exception<RouteError>(m, "RouteError", PyExc_ValueError);
+  m.def("expand_route", &expandRoute, py::arg("spec"), py::arg("nav_fraction"));
+  m.def("parse_route", &parseRoute, py::arg("yaml_text"), py::arg("source") = "<string>");
+  m.def("load_route_file", &loadRouteFile, py::arg("path"));
 
   py::class_<NavigationParams> np(m, "NavigationParams");
   np.def(py::init<>()).def("validate", &NavigationParams::validate);
-#define CN_RW(f) np.def_readwrite(#f, &NavigationParams::f)
-  CN_RW(mode); CN_RW(reliability_model); CN_RW(stale_timeout); CN_RW(min_reliability); CN_RW(gating);
-  CN_RW(gate_yaw); CN_RW(gate_max_coast); CN_RW(smoothing_tau); CN_RW(nav_fraction); CN_RW(lookahead); CN_RW(max_vel_x);
-  CN_RW(max_vel_theta); CN_RW(acc_lim_x); CN_RW(acc_lim_theta); CN_RW(steer_gain); CN_RW(turn_in_place_yaw); CN_RW(turn_in_place_exit_yaw); CN_RW(end_zone_dead_reckoning);
-  CN_RW(goal_tolerance); CN_RW(aisle_end_zone); CN_RW(laser_ct_std_min); CN_RW(laser_ct_std_max);
-  CN_RW(laser_match_min); CN_RW(laser_match_good); CN_RW(precision_weighting); CN_RW(vision_lateral_std);
-#undef CN_RW
+#define CN_DOUBLE(n, ...) np.def_readwrite(#n, &NavigationParams::n);
+#define CN_INT(n, ...) np.def_readwrite(#n, &NavigationParams::n);
+#define CN_BOOL(n, ...) np.def_readwrite(#n, &NavigationParams::n);
+#define CN_ENUM(n, ...) np.def_readwrite(#n, &NavigationParams::n);
+#include "composite_nav/params/navigation.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+  np.def_property_readonly_static("fields", [](py::object) {
+    py::list names;
+#define CN_DOUBLE(n, ...) names.append(#n);
+#define CN_INT(n, ...) names.append(#n);
+#define CN_BOOL(n, ...) names.append(#n);
+#define CN_ENUM(n, ...) names.append(#n);
+#include "composite_nav/params/navigation.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+    return names;
+  });
+
+  py::enum_<Variant>(m, "Variant").value("Improved", Variant::Improved).value("Paper", Variant::Paper);
+  m.def("variant_from_string", &variantFromString);
+  m.def("vision_preset", &visionPreset, py::arg("variant"), py::arg("base") = VisionParams{});
+  m.def("navigation_preset", &navigationPreset, py::arg("variant"), py::arg("base") = NavigationParams{});
+  m.def("vision_input", &visionInput, py::arg("result"), py::arg("stamp"), py::arg("yaw_mode"));
+  m.def("laser_input", &laserInput, py::arg("estimate"));
+  m.def("laser_reliability_paper", &laserReliabilityPaper, py::arg("laser"), py::arg("params"));
+  m.def("laser_reliability_improved", [](const LaserInput& l, const PathSegment& path, const NavigationParams& p) {
+    double precision = 1.0;
+    const double r = laserReliabilityImproved(l, path, p, &precision);
+    return py::make_tuple(r, precision);
+  }, py::arg("laser"), py::arg("path"), py::arg("params"));
 
   py::class_<VisionInput>(m, "VisionInput")
       .def(py::init<>())
@@ -60,9 +97,6 @@ void bindControl(py::module_& m) {
       .def_readwrite("x", &LaserInput::x)
       .def_readwrite("y", &LaserInput::y)
       .def_readwrite("yaw", &LaserInput::yaw)
-      .def_readwrite("reliability", &LaserInput::reliability)
-      .def_readwrite("reliability_paper", &LaserInput::reliability_paper)
-      .def_readwrite("has_covariance", &LaserInput::has_covariance)
       .def_readwrite("cov_xx", &LaserInput::cov_xx)
       .def_readwrite("cov_xy", &LaserInput::cov_xy)
       .def_readwrite("cov_yy", &LaserInput::cov_yy)
@@ -78,6 +112,7 @@ void bindControl(py::module_& m) {
       .def_readonly("yaw_laser", &NavOutput::yaw_laser)
       .def_readonly("yaw_fused", &NavOutput::yaw_fused)
       .def_readonly("lateral_fused", &NavOutput::lateral_fused)
+      .def_readonly("lateral_laser", &NavOutput::lateral_laser)
       .def_readonly("weight_vision", &NavOutput::weight_vision)
       .def_readonly("weight_laser", &NavOutput::weight_laser)
       .def_readonly("vision_fresh", &NavOutput::vision_fresh)
@@ -94,9 +129,12 @@ void bindControl(py::module_& m) {
       .def("set_params", &Navigator::setParams)
       .def_property_readonly("params", &Navigator::params)
       .def("set_route", &Navigator::setRoute)
+      .def_property_readonly("route", &Navigator::route)
+      .def_property_readonly("route_spec", &Navigator::routeSpec)
       .def("set_vision", &Navigator::setVision)
       .def("set_laser", &Navigator::setLaser)
       .def("set_yaw_rate", &Navigator::setYawRate)
+      .def_property_readonly("yaw_rate", &Navigator::yawRate)
       .def("step", &Navigator::step, py::arg("now"), py::arg("dt"))
       .def_property_readonly("leg", &Navigator::leg)
       .def_property_readonly("done", &Navigator::done);

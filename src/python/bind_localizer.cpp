@@ -56,8 +56,7 @@ void bindLocalizer(py::module_& m) {
   CN_RW(laser_max_beams); CN_RW(laser_z_hit); CN_RW(laser_z_rand); CN_RW(laser_sigma_hit);
   CN_RW(laser_likelihood_max_dist); CN_RW(likelihood_power); CN_RW(odom_alpha1); CN_RW(odom_alpha2);
   CN_RW(odom_alpha3); CN_RW(odom_alpha4); CN_RW(match_dist); CN_RW(converged_xy_std); CN_RW(converged_yaw_std);
-  CN_RW(converged_match); CN_RW(lost_match); CN_RW(lost_updates); CN_RW(lost_xy_std); CN_RW(r_min); CN_RW(r_max);
-  CN_RW(match_min); CN_RW(match_good); CN_RW(seed);
+  CN_RW(converged_match); CN_RW(lost_match); CN_RW(lost_updates); CN_RW(lost_xy_std); CN_RW(seed);
 #undef CN_RW
   lp.def_static("needs_reinit", &LocalizerParams::needsReinit);
 
@@ -75,22 +74,23 @@ void bindLocalizer(py::module_& m) {
         "int8 grid (height, width; -1 unknown, 0..100; row 0 at the origin) -> OccupancyGridData");
   m.def("save_map_yaml", &saveMapYaml, py::arg("grid"), py::arg("yaml_path"), py::arg("pgm_name"));
 
+  // Writable, so that a replay can rebuild an estimate from a recorded LocalizerStatus.
   py::class_<LocalizerEstimate>(m, "LocalizerEstimate")
-      .def_readonly("valid", &LocalizerEstimate::valid)
-      .def_readonly("reason", &LocalizerEstimate::reason)
-      .def_readonly("filter_updated", &LocalizerEstimate::filter_updated)
-      .def_readonly("state", &LocalizerEstimate::state)
-      .def_readonly("stamp", &LocalizerEstimate::stamp)
-      .def_property_readonly("x", [](const LocalizerEstimate& e) { return e.pose.x; })
-      .def_property_readonly("y", [](const LocalizerEstimate& e) { return e.pose.y; })
-      .def_property_readonly("yaw", [](const LocalizerEstimate& e) { return e.pose.yaw; })
-      .def_readonly("covariance", &LocalizerEstimate::covariance)
-      .def_readonly("ellipse_major", &LocalizerEstimate::ellipse_major)
-      .def_readonly("ellipse_minor", &LocalizerEstimate::ellipse_minor)
-      .def_readonly("ellipse_angle", &LocalizerEstimate::ellipse_angle)
-      .def_readonly("particles", &LocalizerEstimate::particles)
-      .def_readonly("match_score", &LocalizerEstimate::match_score)
-      .def_readonly("reliability", &LocalizerEstimate::reliability)
+      .def(py::init<>())
+      .def_readwrite("valid", &LocalizerEstimate::valid)
+      .def_readwrite("reason", &LocalizerEstimate::reason)
+      .def_readwrite("filter_updated", &LocalizerEstimate::filter_updated)
+      .def_readwrite("state", &LocalizerEstimate::state)
+      .def_readwrite("stamp", &LocalizerEstimate::stamp)
+      .def_property("x", [](const LocalizerEstimate& e) { return e.pose.x; }, [](LocalizerEstimate& e, double v) { e.pose.x = v; })
+      .def_property("y", [](const LocalizerEstimate& e) { return e.pose.y; }, [](LocalizerEstimate& e, double v) { e.pose.y = v; })
+      .def_property("yaw", [](const LocalizerEstimate& e) { return e.pose.yaw; }, [](LocalizerEstimate& e, double v) { e.pose.yaw = v; })
+      .def_readwrite("covariance", &LocalizerEstimate::covariance)
+      .def_readwrite("ellipse_major", &LocalizerEstimate::ellipse_major)
+      .def_readwrite("ellipse_minor", &LocalizerEstimate::ellipse_minor)
+      .def_readwrite("ellipse_angle", &LocalizerEstimate::ellipse_angle)
+      .def_readwrite("particles", &LocalizerEstimate::particles)
+      .def_readwrite("match_score", &LocalizerEstimate::match_score)
       .def_property_readonly("map_to_odom", [](const LocalizerEstimate& e) { return poseTuple(e.map_to_odom); })
       .def_readonly("beams_used", &LocalizerEstimate::beams_used)
       .def_readonly("ess", &LocalizerEstimate::ess)

@@ -3,7 +3,7 @@
 
 Starts its own roscore on a free port (wall time), one nodelet manager per configuration,
 publishes rendered aisle frames (640x480 bgr8, 30 Hz) + camera_info, and for the stack
-also laser_yaw (50 Hz, a localizer stand-in: the localizer nodelet is not part of this
+also localizer_status (50 Hz, a localizer stand-in: the localizer nodelet is not part of this
 measurement) and odom (50 Hz). Every input is stamped with the wall clock right before
 publishing; latency = receive time in this process - stamp.
 
@@ -29,20 +29,20 @@ production): the end-to-end numbers and CPU. Pass 2: the nodelets' `latency` deb
 wall-clock times, read from the manager's stdout, give the split:
   mgr_*      in the manager: callback entry of the first nodelet the input reaches ->
              publish of the output (vision: image -> aisle_observation; img2cmd and
-             stack: image or laser_yaw -> cmd_vel; not for stack_timer, whose cmd_vel
+             stack: image or localizer_status -> cmd_vel; not for stack_timer, whose cmd_vel
              follows the timer). The hop between the nodelets is inside; the dispatch of
              the first callback (the nodelet manager's queue thread handing it to a worker
              thread) is not, though a camera nodelet in the same manager would still pay it.
   harness_img_in_median_ms    image stamp -> vision callback entry (rospy, TCP, roscpp
                               deserialisation, the manager's dispatch)
-  harness_laser_in_median_ms  laser_yaw stamp -> fusion callback entry (a small message)
+  harness_laser_in_median_ms  localizer_status stamp -> fusion callback entry (a small message)
   harness_out_median_ms       aisle_observation publish -> receipt here (vision config)
   timed_*_median_ms           pass 2's end-to-end medians: what the logging itself costs
 --no-manager-timing skips pass 2 (those columns = nan).
 
 --source nodelet (session 6): the inputs come from composite_nav/LatencyProbe
 (test/bench/latency_probe_nodelet.cpp), a nodelet in the same manager that publishes the
-same synthetic frames, laser_yaw and odom as shared pointers and receives aisle_observation
+same synthetic frames, localizer_status and odom as shared pointers and receives aisle_observation
 and cmd_vel the same way, all timed with the wall clock in the manager. No rospy, no
 serialisation, no TCP: the end-to-end numbers are then the nodelets' own, as with a camera
 and a localizer nodelet in one manager; CPU is the manager's (the probe included: it only
@@ -143,7 +143,7 @@ def run(a, spawn, stop, started):
 
     from composite_nav import _core
     from composite_nav.sim.camera import camera_info_fields
-    from composite_nav.msg import AisleObservation, LaserYaw
+    from composite_nav.msg import AisleObservation, LocalizerStatus
     from roscpp.srv import SetLoggerLevel
 
     rospy.init_node("bench_latency", disable_signals=True)
@@ -161,7 +161,7 @@ def run(a, spawn, stop, started):
     if a.source == "rospy":  # (with the probe, nothing of this process may join the graph)
         pub_img = rospy.Publisher("/camera/color/image_raw", Image, queue_size=2)
         pub_info = rospy.Publisher("/camera/color/camera_info", CameraInfo, queue_size=2)
-        pub_las = rospy.Publisher("/composite_nav/laser_yaw", LaserYaw, queue_size=5)
+        pub_las = rospy.Publisher("/composite_nav/localizer_status", LocalizerStatus, queue_size=5)
         pub_odom = rospy.Publisher("/odom", Odometry, queue_size=5)
     sent = {"img": [], "las": []}
     got = {"obs": [], "cmd": []}
@@ -214,7 +214,7 @@ def run(a, spawn, stop, started):
             rospy.set_param("/fusion_nav/max_vel_x", 0.4)
             procs.append(spawn(["rosrun", "nodelet", "nodelet", "load", "composite_nav/FusionNodelet", "bench_mgr",
                                 "__name:=fusion_nav", "aisle_observation:=/composite_nav/aisle_observation",
-                                "laser_yaw:=/composite_nav/laser_yaw", "odom:=/odom", "cmd_vel:=/cmd_vel",
+                                "localizer_status:=/composite_nav/localizer_status", "odom:=/odom", "cmd_vel:=/cmd_vel",
                                 "fusion:=/composite_nav/fusion"]))
         if a.source == "nodelet":
             r, probe = run_probe(a, spawn, name, fusion, laser)
@@ -283,12 +283,13 @@ def run(a, spawn, stop, started):
                             sent["img"].append(im.header.stamp.to_sec())
                     k_img += 1
                 elif laser and nxt == t_las:
-                    m = LaserYaw()
+                    m = LocalizerStatus()
                     m.header.stamp = stamp
                     m.header.frame_id = "map"
                     m.valid = True
                     m.pose.x, m.pose.y, m.pose.theta = 1.0 + 0.4 * k_las / 50.0, 0.2, 0.0
-                    m.reliability = 0.9
+                    m.covariance = [0.033 ** 2, 0, 0, 0, 0.033 ** 2, 0, 0, 0, 0.01]
+                    m.match_score = 0.9
                     pub_las.publish(m)
                     if measuring:
                         with lock:
@@ -363,7 +364,7 @@ def run_probe(a, spawn, name, fusion, laser):
         rospy.set_param("/latency_probe/" + k, v)
     probe = spawn(["rosrun", "nodelet", "nodelet", "load", "composite_nav/LatencyProbe", "bench_mgr",
                    "__name:=latency_probe", "image:=/camera/color/image_raw", "camera_info:=/camera/color/camera_info",
-                   "laser_yaw:=/composite_nav/laser_yaw", "odom:=/odom",
+                   "localizer_status:=/composite_nav/localizer_status", "odom:=/odom",
                    "aisle_observation:=/composite_nav/aisle_observation", "cmd_vel:=/cmd_vel"])
     t0 = time.time()
     while not os.path.exists(out) and time.time() - t0 < a.warmup + a.duration + 45:
@@ -430,7 +431,7 @@ def manager_timing(path, name, sent, obs, t_stop):
     t0 = sent["img"][0] if sent["img"] else float("inf")
     measured = lambda stamp: t0 <= stamp <= t_stop  # noqa: E731 (the measured window)
     img_in = [(v[0] - s) * 1e3 for s, v in vision.items() if measured(s)]
-    laser_in = [(rx - s) * 1e3 for (inp, s, rx, _) in cmds if inp == "laser_yaw" and measured(s)]
+    laser_in = [(rx - s) * 1e3 for (inp, s, rx, _) in cmds if inp == "localizer_status" and measured(s)]
     out = [(r_ - vision[round(s, 6)][1]) * 1e3 for (r_, s) in obs if round(s, 6) in vision]
     # (stack_timer has no timed pass: its cmd_vel follows the timer, not an input.)
     if name == "vision":
@@ -445,7 +446,7 @@ def manager_timing(path, name, sent, obs, t_stop):
                 if v is not None:
                     mgr.append((t_cmd - v[0]) * 1e3)  # image callback entry -> cmd_vel
             else:
-                mgr.append((t_cmd - rx) * 1e3)  # laser_yaw callback entry -> cmd_vel
+                mgr.append((t_cmd - rx) * 1e3)  # localizer_status callback entry -> cmd_vel
     return {"mgr_median_ms": pct(mgr, 50), "mgr_p99_ms": pct(mgr, 99), "harness_img_in_median_ms": pct(img_in, 50),
             "harness_laser_in_median_ms": pct(laser_in, 50),
             "harness_out_median_ms": pct(out, 50) if name == "vision" else float("nan")}

@@ -1,12 +1,12 @@
 // LatencyProbe: the latency benchmark's sensor source and sink as a nodelet, so that it
 // runs in the same manager as the vision and fusion nodelets (test/bench/bench_latency.py
-// --source nodelet). Images, camera_info, laser_yaw and odom are published as shared
+// --source nodelet). Images, camera_info, localizer_status and odom are published as shared
 // pointers (no serialisation, no TCP: what a camera or localizer nodelet in the same
 // manager would do), aisle_observation and cmd_vel are received the same way. This
 // measures the "sensor message -> cmd_vel through the nodelets in one manager"
 // without the Python harness's 921 KB serialisation and two loopback hops.
 //
-// Params (private): duration (s, 20), warmup (s, 3), laser (bool, true: 50 Hz laser_yaw),
+// Params (private): duration (s, 20), warmup (s, 3), laser (bool, true: 50 Hz localizer_status),
 // odom (bool, true: 50 Hz), out (CSV path, required). Every input is stamped with the wall
 // clock right before publishing. After warmup + duration it writes `out`:
 //   meta,<cpu s at start>,<cpu s at end>,<wall start>,<wall end>   (this process's utime+stime)
@@ -33,7 +33,7 @@
 #include <vector>
 
 #include "composite_nav/AisleObservation.h"
-#include "composite_nav/LaserYaw.h"
+#include "composite_nav/LocalizerStatus.h"
 #include "composite_nav/synthetic_aisle.h"
 
 namespace composite_nav {
@@ -82,7 +82,7 @@ class LatencyProbe : public nodelet::Nodelet {
     info_.P = {cam.fx, 0, cam.cx, 0, 0, cam.fy, cam.cy, 0, 0, 0, 1, 0};
     pub_img_ = nh.advertise<sensor_msgs::Image>("image", 2);
     pub_info_ = nh.advertise<sensor_msgs::CameraInfo>("camera_info", 2);
-    pub_las_ = nh.advertise<LaserYaw>("laser_yaw", 5);
+    pub_las_ = nh.advertise<LocalizerStatus>("localizer_status", 5);
     pub_odom_ = nh.advertise<nav_msgs::Odometry>("odom", 5);
     sub_obs_ = nh.subscribe("aisle_observation", 50, &LatencyProbe::onObs, this);
     sub_cmd_ = nh.subscribe("cmd_vel", 50, &LatencyProbe::onCmd, this);
@@ -151,12 +151,14 @@ class LatencyProbe : public nodelet::Nodelet {
         pub_img_.publish(im);
         ++k_img;
       } else if (next == t_las) {
-        LaserYawPtr m(new LaserYaw);
+        LocalizerStatusPtr m(new LocalizerStatus);
         m->header.frame_id = "map";
         m->valid = true;
         m->pose.x = 1.0 + 0.4 * k_las / 50.0;
         m->pose.y = 0.2;
-        m->reliability = 0.9;
+        m->covariance[0] = m->covariance[4] = 0.033 * 0.033;  // improved laser reliability ~0.9
+        m->covariance[8] = 0.01;
+        m->match_score = 0.9;
         m->header.stamp = ros::Time(ros::WallTime::now().toSec());
         {
           std::lock_guard<std::mutex> lock(mutex_);

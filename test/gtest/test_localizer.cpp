@@ -14,6 +14,7 @@
 
 #include "composite_nav/grid_map.h"
 #include "composite_nav/laser_yaw.h"
+#include "composite_nav/navigator_inputs.h"
 #include "composite_nav/localizer.h"
 #include "test_localizer_world.h"
 
@@ -265,9 +266,6 @@ TEST(LocalizerParams, ValidateNamesTheField) {
   p.laser_sigma_hit = 0;
   EXPECT_THROW(p.validate(), std::invalid_argument);
   p = LocalizerParams{};
-  p.r_max = p.r_min;
-  EXPECT_THROW(p.validate(), std::invalid_argument);
-  p = LocalizerParams{};
   p.recovery_alpha_fast = p.recovery_alpha_slow / 2;
   EXPECT_THROW(p.validate(), std::invalid_argument);
   LocalizerParams a, b;
@@ -298,12 +296,14 @@ TEST(Localizer, ConvergesFromGaussianPrior) {
   EXPECT_LT(r.rms_cross, 0.05);
   EXPECT_LT(r.last.ellipse_major, 0.2);
   EXPECT_GT(r.last.match_score, 0.8);
-  EXPECT_GT(r.last.reliability, 0.3);
+  // How far the navigator trusts it (its paper model, eq. 11-12 on this covariance).
+  const double rel = laserReliabilityPaper(laserInput(r.last), NavigationParams{});
+  EXPECT_GT(rel, 0.3);
   EXPECT_LE(r.last.particles, 1000);  // KLD shrank the set from 5000
   std::printf("[gaussian] max xy err %.3f m, max yaw err %.2f deg, cross rms %.3f m, particles %d, "
               "ellipse %.3f/%.3f m, match %.2f, R %.2f\n",
               r.max_xy_err_after_settle, r.max_yaw_err_after_settle / kDeg, r.rms_cross, r.last.particles,
-              r.last.ellipse_major, r.last.ellipse_minor, r.last.match_score, r.last.reliability);
+              r.last.ellipse_major, r.last.ellipse_minor, r.last.match_score, rel);
 }
 
 TEST(Localizer, GlobalLocalizationInUniqueRoom) {
@@ -361,7 +361,8 @@ TEST(Localizer, RecoversAfterKidnap) {
 TEST(Localizer, DegradedScanLowersReliability) {
   // Same drive twice: clean 541-beam scans vs degraded (only every 9th beam has a return,
   // 30 % phantom short returns, 5 cm noise). The degraded run must have a larger mean
-  // ellipse, a lower match score and a lower reliability.
+  // ellipse, a lower match score and a lower reliability (the navigator's improved model:
+  // cross-track std along the aisle and the match score).
   const OccupancyGridData g = cn_test::defaultHouse();
   GridMap map(g);
   auto run = [&](const ScanNoise& nz, double* ellipse, double* match, double* rel) {
@@ -380,7 +381,7 @@ TEST(Localizer, DegradedScanLowersReliability) {
       if (k > 100 && e.filter_updated) {
         se += std::hypot(e.ellipse_major, e.ellipse_minor);
         sm += e.match_score;
-        sr += e.reliability;
+        sr += laserReliabilityImproved(laserInput(e), PathSegment{0.0, 5.75, 30.0, 5.75}, NavigationParams{}, nullptr);
         ++n;
       }
       truth = compose(truth, {0.02, 0, 0});

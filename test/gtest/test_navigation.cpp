@@ -59,7 +59,16 @@ VisionInput exactVision(const Robot& r, const RouteLeg& seen, const NavigationPa
   return v;
 }
 
-// A laser pose (x, y, yaw) at time t with both reliabilities set to `reliability`.
+// An isotropic pose covariance whose improved laser reliability (default bounds: cross-track
+// std 0.02 -> R = 1, 0.15 -> R = 0; match score unknown) is `reliability`.
+void setCovarianceFor(double reliability, LaserInput* l) {
+  const NavigationParams p;
+  const double sd = p.laser_ct_std_max - reliability * (p.laser_ct_std_max - p.laser_ct_std_min);
+  l->cov_xx = l->cov_yy = sd * sd;
+  l->cov_xy = 0.0;
+}
+
+// A laser pose (x, y, yaw) at time t whose improved reliability is `reliability`.
 LaserInput laserAt(double x, double y, double yaw, double t, double reliability = 0.9) {
   LaserInput l;
   l.valid = true;
@@ -67,7 +76,7 @@ LaserInput laserAt(double x, double y, double yaw, double t, double reliability 
   l.x = x;
   l.y = y;
   l.yaw = yaw;
-  l.reliability = l.reliability_paper = reliability;
+  setCovarianceFor(reliability, &l);
   return l;
 }
 
@@ -281,7 +290,7 @@ TEST(Navigation, LaserPoseInsideACageRowIsNotUsed) {
       jumped.x = r.x;
       jumped.y = r.y - 2.7;
       jumped.yaw = r.yaw;
-      jumped.reliability = jumped.reliability_paper = 0.9;
+      setCovarianceFor(0.9, &jumped);
       nav.setLaser(jumped);
       o = nav.step(t, dt);
       r.move(o.v, o.w, dt);
@@ -305,7 +314,7 @@ TEST(Navigation, LaserPoseInsideACageRowIsNotUsed) {
     edge.x = r.x;
     edge.y = 0.55;
     edge.yaw = r.yaw;
-    edge.reliability = edge.reliability_paper = 0.9;
+    setCovarianceFor(0.9, &edge);
     nav.setLaser(edge);
     o = nav.step(t, dt);
     EXPECT_FALSE(o.laser_outside_aisle);
@@ -640,8 +649,6 @@ TEST(Navigation, ImprovedLaserReliabilityIgnoresAlongTrackSpread) {
   l.stamp = 1.0;
   l.x = r.x;
   l.y = r.y;
-  l.reliability = l.reliability_paper = 0.0;
-  l.has_covariance = true;
   l.cov_xx = 0.4 * 0.4;
   l.cov_yy = 0.01 * 0.01;
   l.match_score = 0.9;

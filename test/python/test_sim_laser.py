@@ -14,14 +14,15 @@ from composite_nav.sim.world import world_from_dict  # noqa: E402
 BOX = {"name": "box", "length": 10.0, "width": 6.0, "ceiling_height": 3.0,
        "rows": [{"name": "r0", "y_min": 3.5, "y_max": 4.5, "x_min": 2.0, "x_max": 8.0, "height": 1.9},
                 {"name": "r1", "y_min": 0.5, "y_max": 2.3, "x_min": 2.0, "x_max": 8.0, "height": 1.9}]}
+# The aisle between the rows (y 2.3-3.5: centre 2.9, 1.2 m wide), x 3 -> 7, in the route format.
+ROUTE = [{"kind": "aisle", "start": [3.0, 2.9], "end": [7.0, 2.9], "width": 1.2, "line": "left"}]
 
 
 def make_sim(**laser):
     w = world_from_dict(BOX)
     lp = {"noise_std": 0.0, "bias": 0.0, "mesh_pass_prob": 0.0}
     lp.update(laser)
-    sc = scenario_from_dict({"world": w, "route": {"legs": [{"aisle": 0, "line": "left", "start_x": 3.0,
-                                                             "end_x": 7.0}]}, "laser": lp})
+    sc = scenario_from_dict({"world": w, "route": ROUTE, "laser": lp})
     return Simulator(sc, seed=1, render=False)
 
 
@@ -67,8 +68,7 @@ def test_range_limits():
     assert np.all(np.isinf(r) | ((r >= 0.5) & (r <= 20.0)))
     big = dict(BOX, length=30.0)
     w = world_from_dict(big)
-    sc = scenario_from_dict({"world": w, "route": {"legs": [{"aisle": 0, "line": "left", "start_x": 3.0,
-                                                             "end_x": 7.0}]},
+    sc = scenario_from_dict({"world": w, "route": ROUTE,
                              "laser": {"noise_std": 0.0, "bias": 0.0, "mesh_pass_prob": 0.0}})
     s2 = Simulator(sc, seed=0, render=False)
     r = s2.cast_scan((4.0, 3.0, 0.0))

@@ -1,11 +1,11 @@
 #!/usr/bin/python3
 """Closed-loop stand-in for the robot, the vision nodelet and the localizer, for
-fusion_inputs.test: publishes /clock, ground truth, odom, aisle_observation and laser_yaw
+fusion_inputs.test: publishes /clock, ground truth, odom, aisle_observation and localizer_status
 computed from a unicycle integrated from the fusion nodelet's cmd_vel, and cuts the sources
 on a schedule (sim seconds from start):
 
   ~vision_cut [t0, t1]   no aisle_observation in [t0, t1)
-  ~laser_cut  [t0, t1]   no laser_yaw in [t0, t1)
+  ~laser_cut  [t0, t1]   no localizer_status in [t0, t1)
   ~bad_at     t          a burst of malformed inputs (NaN yaw, NaN pose, future stamp,
                          out-of-order stamp, out-of-range reliability, invalid observation)
   ~duration   s          then exit
@@ -21,7 +21,7 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
-from composite_nav.msg import AisleObservation, LaserYaw
+from composite_nav.msg import AisleObservation, LocalizerStatus
 
 T0 = 1000.0
 DT = 0.01
@@ -51,7 +51,7 @@ def main():
     pub_gt = rospy.Publisher("/ground_truth/odom", Odometry, queue_size=20)
     pub_odom = rospy.Publisher("odom", Odometry, queue_size=20)
     pub_obs = rospy.Publisher("aisle_observation", AisleObservation, queue_size=10)
-    pub_las = rospy.Publisher("laser_yaw", LaserYaw, queue_size=10)
+    pub_las = rospy.Publisher("localizer_status", LocalizerStatus, queue_size=10)
     rospy.Subscriber("cmd_vel", Twist, on_cmd, queue_size=5)
     cmd_in = rospy.get_param("~cmd_in", None)
     pub_cmd_in = rospy.Publisher("cmd_vel_in", Twist, queue_size=5)
@@ -94,14 +94,15 @@ def main():
         return o
 
     def laser(t, px, py, pyaw):
-        m = LaserYaw()
+        m = LocalizerStatus()
         m.header.stamp = rospy.Time.from_sec(t)
         m.header.frame_id = "map"
         m.valid = True
         m.reason = "ok"
-        m.state = LaserYaw.STATE_TRACKING
+        m.state = LocalizerStatus.STATE_TRACKING
         m.pose.x, m.pose.y, m.pose.theta = px, py, pyaw
-        m.reliability = 0.9
+        # 3.3 cm std across the path: the improved laser reliability is ~0.9
+        m.covariance = [0.033 ** 2, 0, 0, 0, 0.033 ** 2, 0, 0, 0, 0.01]
         m.match_score = 0.9
         return m
 
@@ -140,7 +141,7 @@ def main():
             o = observation(t - 1.0, x, y, yaw)  # older than the last one
             pub_obs.publish(o)
             o = observation(t, x, y, yaw)
-            o.reliability = 3.0
+            o.reliability_improved = 3.0
             pub_obs.publish(o)
             pub_obs.publish(observation(t, x, y, yaw, valid=False))
             m = laser(t, x, y, yaw)
@@ -149,7 +150,7 @@ def main():
             m = laser(t + 5.0, x, y, yaw)
             pub_las.publish(m)
             m = laser(t, x, y, yaw)
-            m.reliability = float("inf")
+            m.covariance = [float("inf")] + list(m.covariance[1:])
             pub_las.publish(m)
             bad = Twist()
             bad.linear.x = float("nan")

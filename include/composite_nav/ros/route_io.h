@@ -1,39 +1,34 @@
 /**
  * @file route_io.h
- * @brief Inspection routes from the parameter server (XmlRpc) or a YAML file.
- *
- * A route is a list of legs; each leg is a struct with
- *   kind:  "aisle" (default) | "transit"
- *   start: [x, y]  end: [x, y]   (map, m; for an aisle: its centre line)
- *   width: aisle width, m (aisle only, default 1.2)
- *   line:  "left" (default) | "right"   (navigation line, aisle only)
- *   stops: [[along_m, dwell_s], ...]    (monitoring points, optional, increasing along)
- * Integers are accepted wherever a double is expected. Every problem throws
- * std::invalid_argument naming the leg index and the field, so a launch with a bad route
- * fails loudly instead of driving something else.
+ * @brief Routes from the parameter server: the `~route` parameter (the same legs as a route
+ *        file, doc/ROUTES.md, loaded with <rosparam>) or `~route_file`. One parser: the
+ *        parameter's XmlRpc tree is turned into the core's RouteNode tree and read by
+ *        composite_nav::routeFromNode, exactly as a file is.
  */
 #pragma once
 
+#include <ros/node_handle.h>
 #include <xmlrpcpp/XmlRpcValue.h>
 
 #include <string>
 #include <vector>
 
-#include "composite_nav/navigation.h"
+#include "composite_nav/route.h"
 
 namespace composite_nav {
 namespace ros_conv {
 
-/** Parses an XmlRpc array of legs (the `~route` parameter). Throws std::invalid_argument. */
+/** XmlRpc -> RouteNode (no line numbers: the parameter server keeps none). */
+RouteNode nodeFromXmlRpc(const XmlRpc::XmlRpcValue& value);
+
+/** Parses an XmlRpc list of legs (or a struct with `route`). Throws RouteError. */
 std::vector<RouteLeg> routeFromXmlRpc(const XmlRpc::XmlRpcValue& value);
 
 /**
- * Loads a route YAML file: either a top-level list of legs or a mapping with a `route`
- * (or `legs`) key holding that list. Throws std::invalid_argument (also for I/O errors).
- * Implemented with the parameter server's own YAML reader (rosparam), so the file format
- * is exactly what `<rosparam command="load">` accepts.
+ * The route specification of a node: `~route` if set, else the file `~route_file`. Throws
+ * RouteError (naming the parameter) when neither is usable.
  */
-std::vector<RouteLeg> routeFromYamlFile(const std::string& path);
+std::vector<RouteLeg> loadRoute(const ros::NodeHandle& pnh);
 
 }  // namespace ros_conv
 }  // namespace composite_nav

@@ -1,6 +1,12 @@
 """Deterministic closed loop: the Python simulator drives the C++ core (vision pipeline,
 MRPT localizer, navigator) through the bindings, step by step, with no ROS timing.
 
+Everything between the sensor stages and the navigator is the core's, the same functions
+the fusion nodelet calls: the variant presets (``_core.vision_preset``,
+``_core.navigation_preset``), ``_core.vision_input``, ``_core.laser_input``, and the
+scenario's route file read and expanded by the core. This module only schedules the
+simulator, the stages and the control steps, and measures.
+
 Same scenario + seed + config -> same numbers. The metrics are those of the paper's
 Table I on the ground-truth trajectory: RMSE / MAE / MDev of the lateral deviation from
 the expected navigation line, and the RMSE of the angular deviation (rad).
@@ -58,17 +64,17 @@ class RunResult:
     route_done: bool = False  # the navigator's own word (its progress estimate), whatever the truth
 
 
+def _variant(variant: str) -> "_core.Variant":
+    try:
+        return _core.variant_from_string(variant)
+    except ValueError:
+        raise ValueError(f"unknown variant {variant!r}") from None
+
+
 def nav_params(mode: str, variant: str, overrides: Optional[Dict[str, float]] = None):
-    p = _core.NavigationParams()
+    """The navigator's parameters: the variant's preset (the core's), the mode, then overrides."""
+    p = _core.navigation_preset(_variant(variant))
     p.mode = MODES[mode]
-    if variant == "paper":
-        p.reliability_model = _core.VisionReliabilityModel.Paper
-        p.gating = False
-        p.smoothing_tau = 0.0
-        # eq. 13 is only undefined at R_v + R_l = 0; no extra threshold in the paper.
-        p.min_reliability = 1e-6
-    elif variant != "improved":
-        raise ValueError(f"unknown variant {variant!r}")
     for k, v in (overrides or {}).items():
         setattr(p, k, v)
     p.validate()
@@ -76,12 +82,10 @@ def nav_params(mode: str, variant: str, overrides: Optional[Dict[str, float]] = 
 
 
 def vision_params(variant: str, leg) -> "_core.VisionParams":
-    """The paper's variant uses its edge rule (extreme slopes only) and its eq. 7 yaw (the
-    heading error against the navigation line's direction); ours pairs edges and steers
-    towards a look-ahead point on the line (same quantity as the laser's eq. 5)."""
-    p = _core.VisionParams()
-    p.edge_pairing = variant != "paper"
-    p.yaw_mode = _core.YawMode.Line if variant == "paper" else _core.YawMode.LookAhead
+    """The vision's parameters for an aisle leg: the variant's preset (the core's: the paper's
+    edge rule and eq. 7 yaw, or edge pairing and the look-ahead yaw) with the leg's aisle width
+    and navigation line."""
+    p = _core.vision_preset(_variant(variant))
     p.expected_width = leg.aisle_width
     p.nav_line = _core.NavLine.Left if leg.line == "left" else _core.NavLine.Right
     p.validate()
@@ -95,44 +99,14 @@ def _camera(sim) -> "_core.CameraModel":
     return c
 
 
-def _transit(a, b) -> "_core.RouteLeg":
-    t = _core.RouteLeg()
-    t.kind = _core.LegKind.Transit
-    t.x0, t.y0 = a
-    t.x1, t.y1 = b
-    return t
-
-
-def _legs(route):
-    """Navigator legs for a scenario route, and the navigator index of each aisle leg.
-
-    Consecutive aisles that are not collinear are joined through the cross aisle between
-    them by transit legs (driven on the laser alone): out along the first aisle's line to
-    the cross aisle's middle, across, and into the next aisle's line."""
-    legs, index = [], []
-    for i, r in enumerate(route):
-        if i > 0:
-            (px, py), (sx, sy) = route[i - 1].end, r.start
-            if abs(py - sy) > 1e-6:
-                xm = 0.5 * (px + sx)
-                for a, b in (((px, py), (xm, py)), ((xm, py), (xm, sy)), ((xm, sy), (sx, sy))):
-                    if math.hypot(b[0] - a[0], b[1] - a[1]) > 1e-6:
-                        legs.append(_transit(a, b))
-        index.append(len(legs))
-        leg = _core.RouteLeg()
-        leg.kind = _core.LegKind.Aisle
-        # The navigator wants the aisle centre line; the scenario gives the nav line ends.
-        (sx, sy), (ex, ey) = r.start, r.end
-        d = math.atan2(ey - sy, ex - sx)
-        off = r.line_y - r.aisle_y_c  # nav line relative to the centre, along the left normal for +x legs
-        nx, ny = -math.sin(d), math.cos(d)
-        sign = 1.0 if abs(d) < math.pi / 2 else -1.0
-        leg.x0, leg.y0 = sx - sign * off * nx, sy - sign * off * ny
-        leg.x1, leg.y1 = ex - sign * off * nx, ey - sign * off * ny
-        leg.width = r.aisle_width
-        leg.line = _core.NavLine.Left if r.line == "left" else _core.NavLine.Right
-        legs.append(leg)
-    return legs, index
+def _truncated(spec, length: float):
+    """The route's first aisle leg alone, cut to `length` metres (tests)."""
+    leg = next(l for l in spec if l.kind == _core.LegKind.Aisle)
+    L = math.hypot(leg.x1 - leg.x0, leg.y1 - leg.y0)
+    f = min(1.0, length / L)
+    leg.x1, leg.y1 = leg.x0 + f * (leg.x1 - leg.x0), leg.y0 + f * (leg.y1 - leg.y0)
+    leg.stops = [s for s in leg.stops if s[0] <= f * L]
+    return [leg]
 
 
 def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> RunResult:
@@ -142,17 +116,18 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     if cfg.length is not None:
         leg0 = sc.route[0]
         (sx, sy), (ex, ey) = leg0.start, leg0.end
-        L = math.hypot(ex - sx, ey - sy)
-        f = min(1.0, cfg.length / L)
+        f = min(1.0, cfg.length / math.hypot(ex - sx, ey - sy))
         leg0.end = (sx + f * (ex - sx), sy + f * (ey - sy))
         sc.route = [leg0]
+        sc.route_spec = _truncated(sc.route_spec, cfg.length)
     # laser_only never looks at the camera: skip rendering (same seed streams otherwise).
     sim = Simulator(sc, seed=cfg.seed, render=cfg.mode != "laser_only")
     s = sim.reset()
     route = sim.route
     line = np.array([route[0].start, route[0].end], dtype=float)
 
-    vision = _core.VisionPipeline(vision_params(cfg.variant, route[0]), _camera(sim))
+    vp = vision_params(cfg.variant, route[0])
+    vision = _core.VisionPipeline(vp, _camera(sim))
     lp = _core.LocalizerParams()
     lp.seed = cfg.seed + 1
     loc = _core.Localizer(lp)
@@ -160,8 +135,10 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
         loc.load_map(sim.map_yaml(d))
     x0, y0, a0 = s.gt_pose
     loc.init_gaussian(x0, y0, a0, 0.1 ** 2, 0.1 ** 2, math.radians(3) ** 2)
-    nav_legs, aisle_index = _legs(route)
-    nav = _core.Navigator(nav_params(cfg.mode, cfg.variant, cfg.nav_overrides), nav_legs)
+    nav = _core.Navigator(nav_params(cfg.mode, cfg.variant, cfg.nav_overrides), sc.route_spec)
+    nav_legs = nav.route  # expanded: transits with way points are straight legs now
+    aisle_index = [i for i, leg in enumerate(nav_legs) if leg.kind == _core.LegKind.Aisle]
+    assert len(aisle_index) == len(route), "the simulator's aisles are the route's aisles"
     las = sim.laser
 
     ctrl_dt = 1.0 / cfg.control_rate
@@ -176,35 +153,13 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
         s = sim.step(v, w, cfg.sim_dt)
         t = s.t
         for stamp, img in s.images:
-            r = vision.process(img)
-            vi = _core.VisionInput()
-            vi.valid = r.valid
-            vi.stamp = stamp
-            if r.valid:
-                # eq. 7 is computed for the configured line only (vision_params sets it to the leg's)
-                vi.yaw = list(r.yaw_lookaheads) if cfg.variant != "paper" else [r.yaw, r.yaw]
-                vi.lateral = list(r.lateral_offsets)
-            vi.reliability = r.reliability_improved
-            vi.reliability_paper = r.reliability_paper
-            nav.set_vision(vi)
+            nav.set_vision(_core.vision_input(vision.process(img), stamp, vp.yaw_mode))
         for stamp, ranges in s.scans:
             ox, oy, oa = s.odom_pose
             e = loc.update(ox, oy, oa, ranges, las.angle_min, las.angle_increment, las.range_min, las.range_max,
                            las.x, las.y, 0.0, stamp)
-            if e.valid:
-                li = _core.LaserInput()
-                # Like amcl, the pose is published whatever the filter's state; the
-                # reliability (0 unless Tracking) tells the fusion how far to trust it.
-                li.valid = e.state != _core.LocalizerState.Uninitialized
-                li.stamp = stamp
-                li.x, li.y, li.yaw = e.x, e.y, e.yaw
-                li.reliability = e.reliability
-                li.reliability_paper = _core.laser_reliability(e.ellipse_major, e.ellipse_minor, lp.r_min, lp.r_max)
-                cov = e.covariance
-                li.has_covariance = True
-                li.cov_xx, li.cov_xy, li.cov_yy = cov[0][0], cov[0][1], cov[1][1]
-                li.match_score = e.match_score if e.state == _core.LocalizerState.Tracking else 0.0
-                nav.set_laser(li)
+            if e.valid:  # a rejected scan is not published by the nodelet either
+                nav.set_laser(_core.laser_input(e))
         if t + 1e-9 >= next_ctrl:
             next_ctrl += ctrl_dt
             nav.set_yaw_rate(s.odom_twist[1])

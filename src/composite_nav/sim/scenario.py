@@ -1,10 +1,14 @@
-"""Scenarios: a world, a route (legs along navigation lines) and disturbance parameters.
+"""Scenarios: a world, a route and disturbance parameters.
 
 A scenario file (``config/scenarios/<name>.yaml``) names the house, the route and
-overrides any parameter group of ``params.py`` by field name.  Navigation lines follow
-CONVENTIONS.md: for a leg driving +x in an aisle of width w and centre y_c, the left
-line is y_c + w * (1/2 - line_fraction) = y_c + w/6 and the right line y_c - w/6; for a
-leg driving -x, "left" is the robot's left, i.e. y_c - w/6.
+overrides any parameter group of ``params.py`` by field name. The route is a route file in
+the package's one route format (doc/ROUTES.md; ``route_file``, looked up beside the scenario
+or in ``config/routes/``), or the same list of legs inline (``route``); either way it is read
+by the C++ core's parser (``_core.parse_route``), so the simulator, the closed loop and the
+nodelets drive the very same legs. Navigation lines follow CONVENTIONS.md: for a leg driving
++x in an aisle of width w and centre y_c, the left line is y_c + w * (1/2 - nav_fraction) =
+y_c + w/6 and the right line y_c - w/6; for a leg driving -x, "left" is the robot's left,
+i.e. y_c - w/6.
 """
 
 from __future__ import annotations
@@ -23,6 +27,8 @@ from .params import (GROUPS, CameraParams, GlareParams, ImuParams, LaserParams, 
 from .world import PKG_ROOT, World, load_world
 
 SCENARIO_DIR = os.path.join(PKG_ROOT, "config", "scenarios")
+ROUTE_DIR = os.path.join(PKG_ROOT, "config", "routes")
+NAV_FRACTION = 1.0 / 3.0  # the navigator's default (geometry.def): where the expected lines lie
 
 
 @dataclass
@@ -74,6 +80,8 @@ class Scenario:
     water: WaterParams = field(default_factory=WaterParams)
     trajectory: TrajectoryParams = field(default_factory=TrajectoryParams)
     source: str = ""
+    route_spec: list = field(default_factory=list)  # the core's RouteLeg specification (drive these)
+    route_source: str = ""                          # route file path, or "<inline>"
 
     @property
     def start_pose(self) -> Tuple[float, float, float]:
@@ -98,40 +106,54 @@ def list_scenarios() -> List[str]:
     return sorted(f[:-5] for f in os.listdir(SCENARIO_DIR) if f.endswith(".yaml"))
 
 
-def make_leg(world: World, d: Dict[str, Any], where: str) -> RouteLeg:
-    allowed = {"aisle", "line", "start_x", "end_x", "start", "end", "line_fraction"}
-    extra = sorted(set(d) - allowed)
-    if extra:
-        raise SimConfigError("%s: unknown key(s) %s" % (where, extra))
-    if "aisle" not in d or "line" not in d:
-        raise SimConfigError("%s: a leg needs 'aisle' and 'line'" % where)
-    a = world.aisle(int(d["aisle"]))
-    line = str(d["line"])
-    if line not in ("left", "right"):
-        raise SimConfigError("%s: line must be 'left' or 'right'" % where)
-    frac = float(d.get("line_fraction", 1.0 / 3.0))
-    if not 0.0 < frac < 0.5:
-        raise SimConfigError("%s: line_fraction must be in (0, 0.5)" % where)
-    if "start" in d:
-        x0 = float(d["start"][0])
-    else:
-        x0 = float(d["start_x"])
-    if "end" in d:
-        x1 = float(d["end"][0])
-    else:
-        x1 = float(d["end_x"])
-    if abs(x1 - x0) < 0.5:
-        raise SimConfigError("%s: leg shorter than 0.5 m" % where)
-    sign = 1.0 if x1 > x0 else -1.0  # +x: robot's left is +y
-    side = 1.0 if line == "left" else -1.0
-    line_y = a.y_c + sign * side * a.width * (0.5 - frac)
-    for x in (x0, x1):
+def aisle_leg(world: World, leg, where: str, nav_fraction: float = NAV_FRACTION) -> RouteLeg:
+    """The simulator's view of one aisle leg of a route (a core ``RouteLeg``): its expected
+    navigation line (``_core.leg_path``) and the house aisle it lies in. The house's aisles run
+    along x, so a leg must too, and its width must be the aisle's."""
+    from composite_nav import _core
+    if abs(leg.y1 - leg.y0) > 1e-6:
+        raise SimConfigError("%s: aisle legs of this house run along x (start y %.3f, end y %.3f)" % (where, leg.y0,
+                                                                                                       leg.y1))
+    yc = 0.5 * (leg.y0 + leg.y1)
+    a = min(world.aisles, key=lambda a: abs(a.y_c - yc))
+    if abs(a.y_c - yc) > 1e-3:
+        raise SimConfigError("%s: centre line y = %.3f is no aisle's centre (aisles: %s)" % (
+            where, yc, ", ".join("%d at %.3f" % (x.index, x.y_c) for x in world.aisles)))
+    if abs(a.width - leg.width) > 1e-6:
+        raise SimConfigError("%s: width %.3f m, but aisle %d is %.3f m wide" % (where, leg.width, a.index, a.width))
+    for x in (leg.x0, leg.x1):
         if not a.x_min - 2.5 <= x <= a.x_max + 2.5:
             raise SimConfigError("%s: x=%.2f is far outside aisle %d (%.1f-%.1f)" % (where, x, a.index, a.x_min,
                                                                                        a.x_max))
-    y0 = float(d["start"][1]) if "start" in d else line_y
-    y1 = float(d["end"][1]) if "end" in d else line_y
-    return RouteLeg(a.index, line, (x0, y0), (x1, y1), a.width, a.y_c, line_y, frac)
+    p = _core.leg_path(leg, nav_fraction)
+    line = "left" if leg.line == _core.NavLine.Left else "right"
+    return RouteLeg(a.index, line, (p.x0, p.y0), (p.x1, p.y1), a.width, a.y_c, p.y0, nav_fraction)
+
+
+def _route_path(name: str, source: str) -> str:
+    """A route file named by a scenario: an absolute path, a name in config/routes/, or a path
+    relative to the scenario file."""
+    cands = [name] if os.path.isabs(name) else (
+        [os.path.join(ROUTE_DIR, name)] + ([os.path.join(os.path.dirname(source), name)] if os.path.isfile(source) else []))
+    for p in cands:
+        if os.path.isfile(p):
+            return os.path.abspath(p)
+    raise SimConfigError("%s: route_file %r not found (looked in %s)" % (source, name, ", ".join(cands)))
+
+
+def load_route(d: Dict[str, Any], source: str):
+    """(spec, route source) of a scenario dict: ``route_file`` or an inline ``route`` list,
+    both read by the core's route parser."""
+    from composite_nav import _core
+    if ("route_file" in d) == ("route" in d):
+        raise SimConfigError("%s: give exactly one of route_file and route" % source)
+    try:
+        if "route_file" in d:
+            path = _route_path(str(d["route_file"]), source)
+            return list(_core.load_route_file(path)), path
+        return list(_core.parse_route(yaml.safe_dump({"route": d["route"]}), "%s (inline route)" % source)), "<inline>"
+    except ValueError as e:  # _core.RouteError
+        raise SimConfigError(str(e)) from e
 
 
 def _set_dotted(d: Dict[str, Any], key: str, value: Any) -> None:
@@ -147,7 +169,7 @@ def scenario_from_dict(d: Dict[str, Any], source: str = "<dict>",
     d = copy.deepcopy(d)
     for k, v in (overrides or {}).items():
         _set_dotted(d, k, v)
-    allowed = {"name", "description", "world", "route"} | set(GROUPS)
+    allowed = {"name", "description", "world", "route", "route_file"} | set(GROUPS)
     extra = sorted(set(d) - allowed)
     if extra:
         raise SimConfigError("%s: unknown key(s) %s" % (source, extra))
@@ -160,13 +182,16 @@ def scenario_from_dict(d: Dict[str, Any], source: str = "<dict>",
                 os.path.join(os.path.dirname(source), wpath)):
             wpath = os.path.join(os.path.dirname(source), wpath)
         world = load_world(wpath)
-    legs_d = (d.get("route") or {}).get("legs") or []
-    if not legs_d:
-        raise SimConfigError("%s: route.legs is empty" % source)
-    legs = [make_leg(world, ld, "%s.route.legs[%d]" % (source, i)) for i, ld in enumerate(legs_d)]
+    from composite_nav import _core
+    spec, route_source = load_route(d, source)
+    legs = [aisle_leg(world, leg, "%s: leg %d" % (route_source, i)) for i, leg in enumerate(spec)
+            if leg.kind == _core.LegKind.Aisle]
+    if not legs:
+        raise SimConfigError("%s: the route has no aisle leg" % route_source)
     groups = {g: cls.from_dict(d.get(g) or {}, "%s.%s" % (source, g)) for g, cls in GROUPS.items()}
     return Scenario(str(d.get("name", os.path.splitext(os.path.basename(source))[0])),
-                    str(d.get("description", "")), world, legs, source=source, **groups)
+                    str(d.get("description", "")), world, legs, source=source, route_spec=spec,
+                    route_source=route_source, **groups)
 
 
 def load_scenario(name_or_path: str, overrides: Optional[Dict[str, Any]] = None) -> Scenario:

@@ -1,0 +1,48 @@
+/**
+ * @file messages.h
+ * @brief The package's messages <-> the core structs. The nodelets publish through these and
+ *        the fusion reads its inputs back through them, so the fusion nodelet calls the very
+ *        core functions (navigator_inputs.h) that the Python closed loop calls.
+ *
+ * The round trip core -> message -> core is exact for every field the navigator uses
+ * (doubles are carried as float64).
+ */
+#pragma once
+
+#include <composite_nav/AisleObservation.h>
+#include <composite_nav/LocalizerStatus.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+
+#include "composite_nav/localizer.h"
+#include "composite_nav/vision.h"
+
+namespace composite_nav {
+namespace ros_conv {
+
+/** Fills every field of `obs` but the header from a vision result and the yaw mode it ran with. */
+void toMsg(const VisionResult& r, YawMode yaw_mode, AisleObservation* obs);
+
+/** The vision result fields the navigator uses, back from a message; `*yaw_mode` from its field. */
+VisionResult fromMsg(const AisleObservation& obs, YawMode* yaw_mode);
+
+/** Fills every field of `st` but the header from an accepted estimate. */
+void toMsg(const LocalizerEstimate& e, LocalizerStatus* st);
+
+/** The estimate back from a message (stamp from the header). */
+LocalizerEstimate fromMsg(const LocalizerStatus& st);
+
+/**
+ * amcl's pose message as a localizer estimate (for a fusion fed by amcl): the pose and the
+ * x, y, yaw block of the covariance; the state counts as Tracking and the match score as
+ * unknown (NaN). The stamp is the header's.
+ */
+LocalizerEstimate fromAmclPose(const geometry_msgs::PoseWithCovarianceStamped& msg);
+
+/** Checks a status message the fusion is about to use: an empty string, or the problem. */
+std::string checkStatus(const LocalizerStatus& st);
+
+/** Checks an observation the fusion is about to use: an empty string, or the problem. */
+std::string checkObservation(const AisleObservation& obs);
+
+}  // namespace ros_conv
+}  // namespace composite_nav
