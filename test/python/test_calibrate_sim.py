@@ -3,8 +3,8 @@ import math
 
 import pytest
 
-pytest.importorskip("composite_nav._core")
-cs = pytest.importorskip("composite_nav.nav.calibrate_sim")
+from composite_nav import _core  # noqa: F401  (the bindings are required, not optional)
+from composite_nav.nav import calibrate_sim as cs
 
 
 def test_parse_seeds_and_sets():

@@ -1,10 +1,8 @@
 """composite_nav.nav.seeds: the per-seed mode comparison's summary (pure, no closed loop)."""
 import math
 
-import pytest
-
-pytest.importorskip("composite_nav._core")
-sd = pytest.importorskip("composite_nav.nav.seeds")
+from composite_nav import _core  # noqa: F401  (the bindings are required, not optional)
+from composite_nav.nav import seeds as sd
 
 
 def test_summary_names_the_winner_per_seed_and_the_paired_difference():

@@ -4,8 +4,8 @@ Bounds are measured values (doc/OPEN_LOOP.md, "Short runs") with a margin of abo
 """
 import pytest
 
-_core = pytest.importorskip("composite_nav._core")
-from composite_nav.nav import open_loop  # noqa: E402
+from composite_nav import _core  # noqa: F401  (the bindings are required, not optional)
+from composite_nav.nav import open_loop
 
 LENGTH = 3.0  # m (about 7.5 s of sim time, ~20 s wall on 2 shared cores)
 

@@ -12,7 +12,6 @@ import pytest
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "src"))
 sys.path.insert(0, os.path.dirname(__file__))
-rosbags = pytest.importorskip("rosbags", reason="rosbags (PyPI, Python >= 3.10) not installed")
 from rosbags.rosbag1 import Reader  # noqa: E402
 
 from composite_nav.sim import load_scenario  # noqa: E402

@@ -8,7 +8,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "src"))
 from composite_nav.sim import Simulator, load_scenario, open_loop_run  # noqa: E402
-from composite_nav.sim.robot import wrap  # noqa: E402
+from composite_nav.tools.metrics import wrap_angle  # noqa: E402
 
 
 def run(seed, name="waterlogged", steps=40):
@@ -52,7 +52,7 @@ def test_open_loop_wobble_stays_near_the_line():
     for st in run_:
         x, y, yaw = st.gt_pose
         lat.append(leg.lateral_offset(x, y))
-        head.append(wrap(yaw - leg.direction))
+        head.append(wrap_angle(yaw - leg.direction))
         v.append(st.gt_twist[0])
     lat, head = np.array(lat), np.degrees(np.array(head))
     assert run_.sim.robot.pose[0] - leg.start[0] > 9.5

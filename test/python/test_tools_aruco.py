@@ -9,7 +9,7 @@ import pytest
 from composite_nav.sim.overhead import Layer, OverheadScene, RobotTop, floor_pose
 from composite_nav.tools import calibrate_floor, track_aruco
 from composite_nav.tools.aruco_compat import draw_grid_board, get_dictionary
-from composite_nav.tools.camera import wrap
+from composite_nav.tools.metrics import wrap_angle
 from composite_nav.tools.trajio import read_trajectory
 
 ROBOT = RobotTop(marker_id=7, dictionary="4X4_50", marker_side=0.20, marker_height=0.30,
@@ -38,7 +38,7 @@ def test_pose_error_on_rendered_frames(scene, poses, method, pos_tol, yaw_tol_de
         p = tracker.locate(0.0, "", scene.render(x, y, yaw))
         assert p.detected, (x, y, yaw)
         assert math.hypot(p.x - x, p.y - y) < pos_tol, (x, y, yaw, p)
-        assert math.degrees(abs(wrap(p.yaw - yaw))) < yaw_tol_deg, (x, y, yaw, p)
+        assert math.degrees(abs(wrap_angle(p.yaw - yaw))) < yaw_tol_deg, (x, y, yaw, p)
         assert 0.0 < p.reproj_px < 1.0 and p.area_px > 500 and p.quality > 0.5
 
 
@@ -88,7 +88,7 @@ def test_end_to_end_with_calibrated_overhead_camera(scene, poses, tmp_path):
     errs = []
     for x, y, yaw in poses:
         p = tracker.locate(0.0, "", scene.render(x, y, yaw))
-        errs.append((math.hypot(p.x - x, p.y - y), math.degrees(abs(wrap(p.yaw - yaw)))))
+        errs.append((math.hypot(p.x - x, p.y - y), math.degrees(abs(wrap_angle(p.yaw - yaw)))))
     errs = np.array(errs)
     assert errs[:, 0].max() < 0.01 and errs[:, 1].max() < 1.0
 

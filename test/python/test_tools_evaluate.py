@@ -111,7 +111,8 @@ def test_cli_table_bag_and_tum(run_files, capsys):
                         "--csv-out", str(csv_out), "--plot-dir", str(plots)])
     assert rc == 0
     out = capsys.readouterr().out
-    keep = (x >= 1.0) & (x <= 8.0)
+    along = x - 1.0                                   # the line starts at x = 1 and is 7 m long
+    keep = (along >= 1.0) & (along <= 7.0 - 1.0)      # default Table I window: 1 m in, 1 m end zone
     e1, e2 = y_gt[keep] - 2.0, y2[keep] - 2.0
     row1 = next(ln for ln in out.splitlines() if "| fusion |" in ln).split("|")
     row2 = next(ln for ln in out.splitlines() if "| laser only |" in ln).split("|")
@@ -129,6 +130,27 @@ def test_cli_table_bag_and_tum(run_files, capsys):
         assert p.stat().st_size > 10_000
         img = cv2.imread(str(p))
         assert img is not None and img.std() > 5
+
+
+def test_cli_selection_window_options(run_files, capsys):
+    d, t, x, y_gt = run_files[:4]
+    line = "1.0,2.0,8.0,2.0"
+    spec = f"waterlogged/fusion={d / 'run.bag'}"
+
+    def rmse_col(extra):
+        assert evaluate.main(["--run", spec, "--line", line] + extra) == 0
+        out = capsys.readouterr().out
+        return float(next(ln for ln in out.splitlines() if "| fusion |" in ln).split("|")[3])
+
+    for extra, keep in ((["--skip-start", "0", "--end-zone", "0"], (x >= 1.0) & (x <= 8.0)),
+                        (["--skip-start", "2.5", "--end-zone", "3"], (x - 1.0 >= 2.5) & (x - 1.0 <= 4.0)),
+                        (["--no-clip"], np.ones(len(x), bool))):
+        assert rmse_col(extra) == pytest.approx(math.sqrt(np.mean((y_gt[keep] - 2.0) ** 2)), abs=1e-4), extra
+    # an empty window is an input error naming the options; a negative one a usage error
+    assert evaluate.main(["--run", spec, "--line", line, "--skip-start", "4", "--end-zone", "4"]) == 2
+    assert "--skip-start" in capsys.readouterr().err
+    assert evaluate.main(["--run", spec, "--line", line, "--end-zone", "-1"]) == 2
+    assert "--end-zone" in capsys.readouterr().err
 
 
 def test_missing_topic_is_an_error(run_files, capsys):

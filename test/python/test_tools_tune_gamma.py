@@ -7,11 +7,10 @@ import numpy as np
 import pytest
 import yaml
 
-_core = pytest.importorskip("composite_nav._core", reason="C++ bindings not built / not on PYTHONPATH")
-
-from composite_nav.sim.overhead import Layer, PinholeView, floor_pose, render  # noqa: E402
-from composite_nav.tools import tune_gamma  # noqa: E402
-from composite_nav.tools.camera import Mounting  # noqa: E402
+from composite_nav import _core
+from composite_nav.sim.overhead import Layer, PinholeView, floor_pose, render
+from composite_nav.tools import tune_gamma
+from composite_nav.tools.camera import Mounting
 
 K = np.array([[554.3, 0.0, 319.5], [0.0, 554.3, 239.5], [0.0, 0.0, 1.0]])
 

@@ -22,7 +22,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 
-from composite_nav.nav.table1 import PAPER
+from composite_nav.tools.paper import paper_row
 
 
 def parse_seeds(text: str) -> List[int]:
@@ -85,7 +85,7 @@ def main(argv=None) -> int:
     values = [float(v) for v in a.values.split(",") if v.strip()]
     seeds = parse_seeds(a.seeds)
     fixed = parse_sets(a.set)
-    target = a.target if a.target is not None else (PAPER.get((a.scenario, a.mode)) or (float("nan"),))[0]
+    target = a.target if a.target is not None else (paper_row(a.scenario, a.mode) or (float("nan"),))[0]
     jobs = [(a.scenario, a.mode, a.variant, s, dict(fixed, **{a.param: v}), a.length) for v in values for s in seeds]
     ctx = mp.get_context("fork")  # the parent never loads _core, so each child starts clean
     rows = []

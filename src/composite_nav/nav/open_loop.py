@@ -35,14 +35,11 @@ import numpy as np
 from composite_nav import _core
 from composite_nav.nav.closed_loop import _camera, vision_params
 from composite_nav.sim import load_scenario, open_loop_run
+from composite_nav.tools.metrics import wrap_angle
 
 SCENARIOS = ("nominal", "strong_light", "waterlogged", "mixed_house")
 LOOKAHEAD = 1.5
 VARIANTS = ("improved", "paper")
-
-
-def wrap(a: float) -> float:
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 def _rmse(v) -> float:
@@ -127,7 +124,7 @@ def run_scenario(name: str, seed: int = 0, duration: Optional[float] = None, len
             # linear interpolation inside the substep (sensor stamps fall inside it)
             f = 0.0 if t <= t_prev else min(1.0, max(0.0, (stamp - t_prev) / (t - t_prev)))
             return (prev[0] + f * (gt[0] - prev[0]), prev[1] + f * (gt[1] - prev[1]),
-                    prev[2] + f * wrap(gt[2] - prev[2]))
+                    prev[2] + f * wrap_angle(gt[2] - prev[2]))
 
         for stamp, img in (s.images if vision else ()):
             x, y, th = truth_at(stamp)
@@ -136,7 +133,7 @@ def run_scenario(name: str, seed: int = 0, duration: Optional[float] = None, len
                 continue
             leg = route[k]
             d = math.atan2(leg.end[1] - leg.start[1], leg.end[0] - leg.start[0])
-            yaw_true = wrap(th - d)
+            yaw_true = wrap_angle(th - d)
             lat_true = leg.lateral_offset(x, y)
             li = 0 if leg.line == "left" else 1
             for v, pl in pipes.items():
@@ -147,7 +144,7 @@ def run_scenario(name: str, seed: int = 0, duration: Optional[float] = None, len
                 a.rel_improved.append(r.reliability_improved)
                 if r.valid:
                     a.valid += 1
-                    a.yaw_err.append(wrap(r.yaw_line - yaw_true))
+                    a.yaw_err.append(wrap_angle(r.yaw_line - yaw_true))
                     a.lat_err.append(r.lateral_offsets[li] - lat_true)
         if loc is not None:
             for stamp, ranges in s.scans:
@@ -166,7 +163,7 @@ def run_scenario(name: str, seed: int = 0, duration: Optional[float] = None, len
                 lacc.tracking += int(e.state == _core.LocalizerState.Tracking)
                 lacc.t.append(stamp)
                 lacc.state.append(int(e.state))
-                lacc.yaw_err.append(wrap(est.yaw - tru.yaw))
+                lacc.yaw_err.append(wrap_angle(est.yaw - tru.yaw))
                 lacc.ct_err.append(est.cross_track - tru.cross_track)
                 lacc.rel.append(e.reliability)
                 lacc.rel_paper.append(_core.laser_reliability(e.ellipse_major, e.ellipse_minor, lp.r_min, lp.r_max))

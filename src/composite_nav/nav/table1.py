@@ -20,12 +20,7 @@ from typing import Dict, List, Optional, Tuple
 
 import numpy as np
 
-PAPER = {  # Table I: RMSE, MAE, MDev (m)
-    ("strong_light", "fusion"): (0.0082, 0.0073, 0.0115),
-    ("strong_light", "vision_only"): (0.0859, 0.0650, 0.1858),
-    ("waterlogged", "fusion"): (0.0454, 0.0425, 0.0679),
-    ("waterlogged", "laser_only"): (0.1983, 0.1742, 0.3250),
-}
+from composite_nav.tools.paper import PAPER_TABLE_I
 MODES = ("fusion", "vision_only", "laser_only")
 RUNS: List[Tuple[str, str, str]] = [(s, m, v) for v in ("improved", "paper") for s in ("strong_light", "waterlogged")
                                     for m in MODES]
@@ -47,7 +42,7 @@ def format_table(rows: List[Dict]) -> str:
     out = ["| scenario | mode | RMSE m | MAE m | MDev m | ang RMSE rad | paper RMSE | paper MAE | paper MDev |",
            "|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        p = PAPER.get((r["scenario"], r["mode"]))
+        p = PAPER_TABLE_I.get((r["scenario"], r["mode"]))
         ps = [f"{v:.4f}" for v in p] if p else ["", "", ""]
         out.append(f"| {r['scenario']} | {label(r['mode'], r['variant'])} | {r['rmse_m']:.4f} | {r['mae_m']:.4f} | "
                    f"{r['mdev_m']:.4f} | {r['ang_rmse_rad']:.4f} | " + " | ".join(ps) + " |")
@@ -66,8 +61,8 @@ def check_targets(rows: List[Dict]) -> List[str]:
         fr = f["rmse_m"] if f["finished"] else float("nan")
         singles = [by[(sc, m)]["rmse_m"] for m in ("vision_only", "laser_only")
                    if (sc, m) in by and by[(sc, m)]["finished"] and np.isfinite(by[(sc, m)]["rmse_m"])]
-        if (sc, "fusion") in PAPER:
-            ref = PAPER[(sc, "fusion")][0]
+        if (sc, "fusion") in PAPER_TABLE_I:
+            ref = PAPER_TABLE_I[(sc, "fusion")][0]
             out.append(f"target {sc}: fused RMSE {fr:.4f} <= paper fused {ref:.4f}: "
                        f"{'met' if fr <= ref else 'NOT met'}")
         if singles:

@@ -22,6 +22,8 @@ from typing import Optional, Tuple
 import cv2
 import numpy as np
 
+from composite_nav.tools.camera import rot_x, rot_y
+
 from . import appearance as ap
 from . import render_kernel as _rk
 from .params import CameraParams, GlareParams, LightingParams, WaterParams
@@ -36,21 +38,6 @@ def camera_info_fields(cam, K=None) -> dict:
     return dict(height=int(cam.height), width=int(cam.width), distortion_model="plumb_bob", D=[0.0] * 5, K=k,
                 R=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
                 P=[k[0], k[1], k[2], 0.0, k[3], k[4], k[5], 0.0, 0.0, 0.0, 1.0, 0.0])
-
-
-def rot_x(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]], np.float64)
-
-
-def rot_y(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]], np.float64)
-
-
-def rot_z(a: float) -> np.ndarray:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], np.float64)
 
 
 # optical <- camera_link: (X, Y, Z)_opt = (-y, -z, x)

@@ -16,21 +16,15 @@ from typing import Tuple
 
 import numpy as np
 
+from composite_nav.tools.metrics import wrap_angle
+
 from .params import ImuParams, OdomParams, RobotParams
-
-
-def wrap(a: float) -> float:
-    """Wrap to (-pi, pi]."""
-    a = math.fmod(a + math.pi, 2.0 * math.pi)
-    if a <= 0.0:
-        a += 2.0 * math.pi
-    return a - math.pi
 
 
 def integrate(pose, v: float, w: float, dt: float):
     x, y, th = pose
     thm = th + 0.5 * w * dt
-    return (x + v * dt * math.cos(thm), y + v * dt * math.sin(thm), wrap(th + w * dt))
+    return (x + v * dt * math.cos(thm), y + v * dt * math.sin(thm), wrap_angle(th + w * dt))
 
 
 class DiffDrive:
@@ -43,12 +37,12 @@ class DiffDrive:
         self.wet_dist = 0.0
 
     def reset(self, pose) -> None:
-        self.pose = (float(pose[0]), float(pose[1]), wrap(float(pose[2])))
+        self.pose = (float(pose[0]), float(pose[1]), wrap_angle(float(pose[2])))
         self.v = self.w = self.wet_dist = 0.0
 
     def stop(self, pose) -> None:
         """Bumper hit: back to ``pose`` (the last free one), at rest."""
-        self.pose = (float(pose[0]), float(pose[1]), wrap(float(pose[2])))
+        self.pose = (float(pose[0]), float(pose[1]), wrap_angle(float(pose[2])))
         self.v = self.w = 0.0
 
     def step(self, v_cmd: float, w_cmd: float, dt: float, wet: bool) -> Tuple[float, float]:

@@ -16,9 +16,11 @@ from typing import Iterator, List, Optional, Tuple
 
 import numpy as np
 
+from composite_nav.tools.metrics import wrap_angle
+
 from .camera import CameraModel, Renderer
 from .laser import LaserModel, LaserSim
-from .robot import DiffDrive, Imu, Odometry, wrap
+from .robot import DiffDrive, Imu, Odometry
 from .scenario import RouteLeg, Scenario, load_scenario
 from .world import export_map
 
@@ -45,7 +47,7 @@ class SimStep:
 
 
 def _interp_pose(a, b, f):
-    return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), wrap(a[2] + f * wrap(b[2] - a[2])))
+    return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), wrap_angle(a[2] + f * wrap_angle(b[2] - a[2])))
 
 
 class Simulator:
@@ -297,7 +299,7 @@ class OpenLoopRun:
             j += 1
         tx, ty = P[j]
         remaining = (len(P) - 1 - self._idx) * 0.02
-        alpha = wrap(math.atan2(ty - y, tx - x) - th)
+        alpha = wrap_angle(math.atan2(ty - y, tx - x) - th)
         if j >= len(P) - 1 and math.hypot(tx - x, ty - y) < 0.1:
             self.arrived = True
             return 0.0, 0.0

@@ -26,9 +26,10 @@ import numpy as np
 
 from .aruco_compat import MarkerDetector, get_dictionary, grid_board_layout
 from .calibrate_camera import find_board, to_gray
-from .camera import CameraInfo, FloorPose, apply_h, rot_z, wrap
+from .camera import CameraInfo, FloorPose, apply_h, rot_z
 from .common import AtomicOutputs, float_list_type, int_pair_type, make_parser, run_main, write_png
 from .errors import CalibrationError, DetectionError, UsageError
+from .metrics import wrap_angle
 from .sources import open_source
 
 PROG = "calibrate_floor"
@@ -128,7 +129,7 @@ def fit_floor(gray: np.ndarray, cam: CameraInfo, spec: PatternSpec, board_pose: 
     fitting = [s for s in sols if s[0][2] <= 2.0 * best_rms + 0.5]
     if flip == "auto" and len(fitting) > 1:
         def yaw_gap(s):
-            return abs(wrap(FloorPose(K, cam.width, cam.height, s[0][0], s[0][1]).mounting.cam_yaw - expect_yaw))
+            return abs(wrap_angle(FloorPose(K, cam.width, cam.height, s[0][0], s[0][1]).mounting.cam_yaw - expect_yaw))
         chosen = min(fitting, key=yaw_gap)
     else:
         chosen = min(fitting, key=lambda s: s[0][2])

@@ -6,8 +6,13 @@ camera optical frame: ``X_o = R_oc p + t_oc``.  The camera_link mounting is
 ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (yaw is 0 in the conventions and is reported only
 as a check), translation ``(cam_x, cam_y, cam_z)``; optical = A camera_link with
 A = [[0,-1,0],[0,0,-1],[1,0,0]].
+
+The floor homographies are computed by the C++ core (``composite_nav._core``,
+``CameraModel.floor_to_image``), imported when first needed: this module, and the
+simulator that uses its rotations, import without the bindings.
 """
 
+import math
 import os
 from dataclasses import dataclass, field
 from typing import Dict, Optional, Tuple
@@ -17,31 +22,76 @@ import yaml
 
 from .common import write_yaml
 from .errors import InputError
-from .metrics import wrap_angle
 
 #: camera_link -> optical axis swap (X_o, Y_o, Z_o) = (-y, -z, x)
 A_OPT = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])
 
 
 def rot_x(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]], dtype=float)
+    """3x3 rotation by ``a`` rad about x (right-handed: y towards z)."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]], np.float64)
 
 
 def rot_y(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]], dtype=float)
+    """3x3 rotation by ``a`` rad about y (z towards x: positive pitch tilts x down)."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]], np.float64)
 
 
 def rot_z(a: float) -> np.ndarray:
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], dtype=float)
+    """3x3 rotation by ``a`` rad about z (x towards y)."""
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], np.float64)
 
 
-def wrap(a):
-    """Wrap angle(s) to (-pi, pi]; a float for a scalar input."""
-    w = wrap_angle(a)
-    return float(w) if np.ndim(w) == 0 else w
+def zyx_angles(R: np.ndarray) -> Tuple[float, float, float]:
+    """(yaw, pitch, roll) in rad with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` for a rotation R.
+
+    Exact to rounding for every rotation, also at pitch = +-pi/2 (a camera looking
+    straight down), where yaw is 0 and roll takes the whole turn about the vertical.
+    yaw is in (-pi, pi], pitch in [-pi/2, pi/2], roll in (-pi, pi].
+    """
+    R = np.asarray(R, dtype=float)
+    yaw = math.atan2(R[1, 0], R[0, 0]) if (R[1, 0] != 0.0 or R[0, 0] != 0.0) else 0.0
+    Rp = rot_z(-yaw) @ R                          # = Ry(pitch) Rx(roll): Rp[1, 0] = 0
+    pitch = math.atan2(-Rp[2, 0], Rp[0, 0])
+    roll = math.atan2(-Rp[1, 2], Rp[1, 1])
+    return yaw, pitch, roll
+
+
+def floor_homography(K: np.ndarray, position, pitch: float, roll: float, yaw: float = 0.0,
+                     plane_z: float = 0.0) -> np.ndarray:
+    """H (3x3, H[2,2] = 1): ``[u v 1]^T ~ H [x y 1]^T`` for points (x, y) in metres on the
+    plane z = ``plane_z`` of the floor frame, to (undistorted) pixels.
+
+    The camera_link sits at ``position`` = (cam_x, cam_y, cam_z) in the floor frame (m),
+    rotated by ``Rz(yaw) Ry(pitch) Rx(roll)`` (rad); ``K`` is the 3x3 upper-triangular
+    camera matrix (a skew K[0,1] is allowed).  Computed by the C++ core,
+    ``composite_nav._core.CameraModel(...).floor_to_image()``, which models a yaw-free
+    mounting over z = 0: the yaw enters as a rotation of the floor coordinates, the raised
+    plane as a lower camera, the skew as a pixel shear.  Raises ImportError without the
+    bindings and ValueError for a K that is not upper triangular with K[0,0], K[1,1] > 0.
+    """
+    from composite_nav import _core
+
+    K = np.asarray(K, dtype=float)
+    if K.shape != (3, 3) or not np.all(np.isfinite(K)) or K[2, 2] == 0:
+        raise ValueError(f"K must be a finite 3x3 camera matrix, got {K.tolist()}")
+    K = K / K[2, 2]
+    if K[1, 0] != 0 or K[2, 0] != 0 or K[2, 1] != 0 or K[0, 0] <= 0 or K[1, 1] <= 0:
+        raise ValueError(f"K must be upper triangular with fx, fy > 0, got {K.tolist()}")
+    fx, skew, cx, fy, cy = K[0, 0], K[0, 1], K[0, 2], K[1, 1], K[1, 2]
+    px, py, pz = (float(v) for v in np.asarray(position, dtype=float).reshape(3))
+    c, s = math.cos(yaw), math.sin(yaw)
+    cam = _core.CameraModel()
+    cam.fx, cam.fy, cam.cx, cam.cy = fx, fy, cx - skew * cy / fy, cy
+    cam.cam_x, cam.cam_y, cam.cam_z = c * px + s * py, -s * px + c * py, pz - float(plane_z)
+    cam.cam_pitch, cam.cam_roll = float(pitch), float(roll)
+    shear = np.array([[1.0, skew / fy, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]])
+    floor_rot = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])   # (x, y) -> Rz(-yaw) (x, y)
+    H = shear @ np.asarray(cam.floor_to_image(), dtype=float) @ floor_rot
+    return H / H[2, 2]
 
 
 @dataclass
@@ -58,6 +108,11 @@ class Mounting:
     def rotation(self) -> np.ndarray:
         return rot_z(self.cam_yaw) @ rot_y(self.cam_pitch) @ rot_x(self.cam_roll)
 
+    def homography(self, K: np.ndarray, plane_z: float = 0.0) -> np.ndarray:
+        """Floor-to-image homography of this mounting (``floor_homography``, C++ core)."""
+        return floor_homography(K, (self.cam_x, self.cam_y, self.cam_z), self.cam_pitch, self.cam_roll,
+                                self.cam_yaw, plane_z)
+
     def extrinsics(self) -> Tuple[np.ndarray, np.ndarray]:
         """(R_oc, t_oc): floor frame -> optical frame."""
         R = self.rotation()
@@ -70,22 +125,22 @@ class Mounting:
         R_fo = np.asarray(R_oc).T                      # optical -> floor
         pos = -R_fo @ np.asarray(t_oc).reshape(3)       # optical centre in the floor frame
         R = R_fo @ A_OPT                                # camera_link -> floor
-        pitch = float(np.arcsin(np.clip(-R[2, 0], -1.0, 1.0)))
-        roll = float(np.arctan2(R[2, 1], R[2, 2]))
-        yaw = float(np.arctan2(R[1, 0], R[0, 0]))
+        yaw, pitch, roll = zyx_angles(R)
         return Mounting(float(pos[0]), float(pos[1]), float(pos[2]), pitch, roll, yaw)
 
 
 def homography(K: np.ndarray, R_oc: np.ndarray, t_oc: np.ndarray, plane_z: float = 0.0) -> np.ndarray:
-    """H (3x3, H[2,2] = 1) mapping (x, y, 1) on the plane z = plane_z to pixels.
+    """H (3x3, H[2,2] = 1) mapping (x, y, 1) on the plane z = plane_z (m) to pixels.
 
-    Paper eq. 14-15, ``H = K [r1 r2 t]``, generalised to a raised plane:
-    ``t -> t + r3 * plane_z``.
+    Paper eq. 14-15, ``H = K [r1 r2 t]`` (``t -> t + r3 * plane_z`` for a raised plane),
+    for the camera pose ``X_o = R_oc p + t_oc``: the pose is turned into its mounting
+    (``Mounting.from_extrinsics``, any rotation) and the homography computed by the C++
+    core through ``floor_homography``.
     """
     R_oc = np.asarray(R_oc, dtype=float)
-    t = np.asarray(t_oc, dtype=float).reshape(3) + R_oc[:, 2] * plane_z
-    H = np.asarray(K, dtype=float) @ np.column_stack([R_oc[:, 0], R_oc[:, 1], t])
-    return H / H[2, 2]
+    t_oc = np.asarray(t_oc, dtype=float).reshape(3)
+    m = Mounting.from_extrinsics(R_oc, t_oc)
+    return m.homography(K, plane_z)
 
 
 def apply_h(H: np.ndarray, pts: np.ndarray) -> np.ndarray:

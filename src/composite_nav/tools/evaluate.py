@@ -4,9 +4,12 @@ Each run is ``--run "SCENARIO/MODE=PATH[,EST]"``: PATH is the driven trajectory
 (a bag, read from --topic, default the ground truth; or a track_aruco CSV; or a
 TUM file).  For every run: RMSE, MAE and MDev (max |e|) of the lateral deviation e
 from the line (m, positive left), and the RMSE of the heading error w.r.t. the line
-direction (rad).  Only poses whose projection falls on the line segment count
-(--no-clip to keep all).  Optionally an estimate (EST file, or --est-topic in the
-bag) is compared with the trajectory at matching times: position and yaw errors.
+direction (rad).  The poses that count are those of the closed-loop Table I rule
+(``metrics.table1_selection``): from --skip-start metres after the line's start to the
+start of the aisle-end zone, the last --end-zone metres (both 1 m by default, the
+navigator's aisle_end_zone); --no-clip keeps all poses.  Optionally an estimate (EST
+file, or --est-topic in the bag) is compared with the trajectory at matching times:
+position and yaw errors.
 Writes a Table I style table (Markdown, optional CSV), optionally next to the
 paper's numbers (--paper), and Fig. 6-7 style plots (--plot-dir).
 """
@@ -26,17 +29,10 @@ from . import metrics as M
 from .bagio import PoseSeries
 from .common import AtomicOutputs, float_list_type, make_parser, run_main
 from .errors import InputError, UsageError
+from .paper import paper_row as _paper_row
 from .trajio import read_trajectory
 
 PROG = "evaluate"
-
-#: Paper Table I: (scenario, mode) -> (RMSE, MAE, MDev) in metres.
-PAPER_TABLE_I: Dict[Tuple[str, str], Tuple[float, float, float]] = {
-    ("strong light", "fusion"): (0.0082, 0.0073, 0.0115),
-    ("strong light", "vision only"): (0.0859, 0.0650, 0.1858),
-    ("waterlogged", "fusion"): (0.0454, 0.0425, 0.0679),
-    ("waterlogged", "laser only"): (0.1983, 0.1742, 0.3250),
-}
 
 
 @dataclass
@@ -68,12 +64,20 @@ def parse_run(spec: str) -> Run:
     return Run(scenario.strip(), mode.strip(), parts[0], parts[1] if len(parts) == 2 else None)
 
 
-def evaluate_run(run: Run, line, clip: bool, topic: str, est_topic: Optional[str], max_dt: float) -> Run:
+def evaluate_run(run: Run, line, clip: bool, topic: str, est_topic: Optional[str], max_dt: float,
+                 skip_start: float = 1.0, end_zone: float = 1.0) -> Run:
+    """Reads a run and fills its metrics.  With ``clip``, only the poses selected by
+    ``metrics.table1_selection`` (``skip_start`` and ``end_zone`` in m) count."""
     run.traj = read_trajectory(run.path, topic)
     xy = np.column_stack([run.traj.x, run.traj.y])
-    run.mask = M.on_segment(xy, line) if clip else np.ones(len(xy), bool)
+    if clip:
+        run.mask = M.table1_selection(M.along_line(xy, line), M.line_length(line), end_zone, skip_start)
+    else:
+        run.mask = np.ones(len(xy), bool)
     if not run.mask.any():
-        raise InputError(f"{run.path}: no pose projects onto the line {list(line)} (check --line, or --no-clip)")
+        raise InputError(f"{run.path}: no pose projects onto the line {list(line)} between {skip_start:g} m "
+                         f"after its start and {end_zone:g} m before its end "
+                         "(check --line, --skip-start, --end-zone, or --no-clip)")
     yaw = run.traj.yaw[run.mask]
     run.result = M.line_metrics(xy[run.mask], None if np.isnan(yaw).all() else yaw, line)
     est_src = run.est_path or (run.path if (est_topic and run.path.endswith(".bag")) else None)
@@ -91,8 +95,8 @@ def evaluate_run(run: Run, line, clip: bool, topic: str, est_topic: Optional[str
 
 
 def paper_row(run: Run) -> Optional[Tuple[float, float, float]]:
-    key = (run.scenario.lower(), run.mode.lower().replace("-", " ").replace("_", " "))
-    return PAPER_TABLE_I.get(key)
+    """The paper's (RMSE, MAE, MDev) in m for a run's labels (composite_nav.tools.paper)."""
+    return _paper_row(run.scenario, run.mode)
 
 
 def format_table(runs: Sequence[Run], paper: bool) -> str:
@@ -180,7 +184,11 @@ def build_parser():
     p.add_argument("--topic", default="/ground_truth/odom", help="trajectory topic in bags")
     p.add_argument("--est-topic", help="estimate topic in bags (PoseWithCovarianceStamped, Odometry, PoseStamped)")
     p.add_argument("--max-dt", type=float, default=0.05, help="time association tolerance (s)")
-    p.add_argument("--no-clip", action="store_true", help="keep poses beyond the ends of the line segment")
+    p.add_argument("--skip-start", type=float, default=1.0,
+                   help="evaluate from this far after the line's start (m; the start transient)")
+    p.add_argument("--end-zone", type=float, default=1.0,
+                   help="and up to this far before its end (m; the navigator's aisle_end_zone)")
+    p.add_argument("--no-clip", action="store_true", help="keep all poses, also beyond the ends of the line")
     p.add_argument("--paper", action="store_true", help="add the paper's Table I numbers")
     p.add_argument("--table-out", help="write the Markdown table here too")
     p.add_argument("--csv-out", help="write all metrics as CSV")
@@ -194,7 +202,12 @@ def run(args) -> int:
         M.as_line(line)
     except ValueError as exc:
         raise UsageError(f"--line: {exc}") from None
-    runs = [evaluate_run(parse_run(s), line, not args.no_clip, args.topic, args.est_topic, args.max_dt)
+    for name in ("skip_start", "end_zone"):
+        v = getattr(args, name)
+        if not math.isfinite(v) or v < 0:
+            raise UsageError(f"--{name.replace('_', '-')} must be finite and >= 0")
+    runs = [evaluate_run(parse_run(s), line, not args.no_clip, args.topic, args.est_topic, args.max_dt,
+                         args.skip_start, args.end_zone)
             for s in args.run]
     table = format_table(runs, args.paper)
     with AtomicOutputs() as outs:

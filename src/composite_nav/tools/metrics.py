@@ -8,6 +8,7 @@ left of the line (looking along it), heading error = robot yaw - line direction,
 wrapped to (-pi, pi].
 """
 
+import math
 from typing import Dict, Sequence, Tuple, Union
 
 import numpy as np
@@ -27,9 +28,25 @@ def as_line(line: LineLike) -> Tuple[np.ndarray, np.ndarray]:
     return p0, d / n
 
 
-def wrap_angle(a) -> np.ndarray:
-    """Wrap to (-pi, pi]."""
-    w = np.mod(np.asarray(a, dtype=float) + np.pi, 2 * np.pi) - np.pi
+_TWO_PI = 2.0 * math.pi
+
+
+def wrap_angle(a):
+    """Angle(s) wrapped to (-pi, pi] (rad in, rad out).
+
+    A scalar (Python or NumPy number, or a 0-d array) gives a Python float; an array-like
+    gives a float ndarray of the same shape.  -pi maps to +pi; NaN stays NaN and +-inf
+    gives NaN.  Scalars and arrays take the same arithmetic ((a + pi) mod 2 pi - pi with
+    the floored modulo), so both give bit-identical results.
+    """
+    if isinstance(a, float) or (isinstance(a, int) and not isinstance(a, bool)):
+        w = (float(a) + math.pi) % _TWO_PI - math.pi if math.isfinite(a) else math.nan
+        return math.pi if w == -math.pi else float(w)
+    arr = np.asarray(a, dtype=float)
+    if arr.ndim == 0:
+        return wrap_angle(float(arr))
+    with np.errstate(invalid="ignore"):
+        w = np.mod(arr + np.pi, _TWO_PI) - np.pi
     return np.where(w == -np.pi, np.pi, w)
 
 
@@ -81,6 +98,26 @@ def on_segment(xy, line: LineLike, margin: float = 0.0) -> np.ndarray:
     """Mask of the points whose projection falls on the segment (shrunk by ``margin`` at both ends)."""
     s = along_line(xy, line)
     return (s >= margin) & (s <= line_length(line) - margin)
+
+
+def table1_selection(along, line_length: float, end_zone: float, skip_start: float = 1.0) -> np.ndarray:
+    """Mask of the samples that count for the Table I metrics of one aisle (line).
+
+    ``along`` (m, any shape) is each sample's distance along the expected line from its
+    start (``along_line``).  A sample counts when ``skip_start <= along <= line_length -
+    end_zone``: from ``skip_start`` metres after the aisle start, where the start
+    transient has died out, to the start of the aisle-end zone (the last ``end_zone``
+    metres, the navigator's ``aisle_end_zone``, where every mode drives on the laser
+    alone).  Both bounds are inclusive; NaN samples never count.  Returns a bool array of
+    the shape of ``along`` (all False when the window is empty).  Raises ValueError when
+    ``line_length``, ``end_zone`` or ``skip_start`` is negative or not finite.
+    """
+    for name, v in (("line_length", line_length), ("end_zone", end_zone), ("skip_start", skip_start)):
+        if not math.isfinite(float(v)) or float(v) < 0:
+            raise ValueError(f"table1_selection: {name} must be finite and >= 0, got {v}")
+    s = np.asarray(along, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return (s >= float(skip_start)) & (s <= float(line_length) - float(end_zone))
 
 
 def line_metrics(xy, yaw, line: LineLike) -> Dict[str, float]:

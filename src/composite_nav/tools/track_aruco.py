@@ -29,9 +29,10 @@ import numpy as np
 
 from . import bagio
 from .aruco_compat import MarkerDetector, get_dictionary, marker_object_points
-from .camera import CameraInfo, FloorPose, apply_h, homography, wrap
+from .camera import CameraInfo, FloorPose, apply_h, homography
 from .common import AtomicOutputs, float_list_type, make_parser, progress, run_main
 from .errors import DetectionError, UsageError
+from .metrics import wrap_angle
 from .sources import open_source
 
 PROG = "track_aruco"
@@ -114,7 +115,7 @@ class MarkerTracker:
             R_wm = self.floor.R_oc.T @ R_cm
             p = self.floor.R_oc.T @ (tvec.ravel() - self.floor.t_oc)
             centre, myaw, z = p[:2], math.atan2(R_wm[1, 0], R_wm[0, 0]), float(p[2])
-        yaw = wrap(myaw - self.spec.yaw_offset)
+        yaw = wrap_angle(myaw - self.spec.yaw_offset)
         ox, oy = self.spec.offset
         x = centre[0] - (ox * math.cos(yaw) - oy * math.sin(yaw))
         y = centre[1] - (ox * math.sin(yaw) + oy * math.cos(yaw))
