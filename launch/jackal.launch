@@ -4,8 +4,10 @@
      With a twist_mux: cmd_vel:=/composite_nav/cmd_vel. -->
 <launch>
   <arg name="manager" default="composite_nav_manager"/>
-  <arg name="image" default="/camera/color/image_raw" doc="Astra colour image"/>
-  <arg name="camera_info" default="/camera/color/camera_info"/>
+  <!-- The vision takes the Astra's raw colour image and undistorts it with camera_info's D
+       (distortion_model plumb_bob etc.); an image_rect needs a camera_info with zero D. -->
+  <arg name="image" default="/camera/color/image_raw" doc="Astra colour image, raw (D honoured) or image_rect with zero D"/>
+  <arg name="camera_info" default="/camera/color/camera_info" doc="K, D and distortion_model of that image"/>
   <arg name="scan" default="/scan" doc="LMS111"/>
   <arg name="odom" default="/jackal_velocity_controller/odom"/>
   <arg name="map_file" doc="map_server YAML of the house (origin at the south-west floor corner)"/>

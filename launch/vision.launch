@@ -3,8 +3,13 @@
 <launch>
   <arg name="manager" default="composite_nav_manager"/>
   <arg name="start_manager" default="true" doc="false: load into an existing manager"/>
-  <arg name="image" default="/camera/color/image_raw"/>
-  <arg name="camera_info" default="/camera/color/camera_info"/>
+  <!-- Lens distortion: the vision subscribes to the RAW image and its camera_info, and honours
+       camera_info's D / distortion_model (plumb_bob, rational_polynomial, equidistant): each
+       frame is undistorted onto K before the edges and the floor geometry. To feed a rectified
+       image (image_proc's image_rect) instead, pair it with a camera_info whose D is zero
+       (image_proc republishes the raw camera_info, whose D would undistort a second time). -->
+  <arg name="image" default="/camera/color/image_raw" doc="raw image (D honoured) or image_rect with a zero-D camera_info"/>
+  <arg name="camera_info" default="/camera/color/camera_info" doc="K, D and distortion_model of that image"/>
   <arg name="observation" default="/composite_nav/aisle_observation"/>
   <arg name="debug_image" default="/composite_nav/vision_debug"/>
   <arg name="base_frame" default="base_link"/>

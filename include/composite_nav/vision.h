@@ -11,6 +11,16 @@
  * robot points left of the target); lateral offset positive when the robot is left of
  * the navigation line.
  *
+ * Input image and lens distortion: process() takes either
+ * - the raw (distorted) camera image with the camera's distortion in CameraModel
+ *   (distortion_model + D, as in its camera_info): the pipeline undistorts every frame
+ *   onto the same K before anything else, so the ROI, the edges, the homography and the
+ *   bird's-eye view all live in the rectified image; or
+ * - an already rectified image (image_proc's image_rect) with no distortion
+ *   (DistortionModel::None, or all-zero D): no undistortion is done, at no cost.
+ * Giving a rectified image together with the raw camera_info's non-zero D undistorts
+ * twice; giving a raw distorted image with zero D measures on bent edges.
+ *
  * Thread safety: a VisionPipeline is not re-entrant; callers serialise process() and
  * the setters (the nodelet does so under its mutex).
  */
@@ -96,9 +106,12 @@ struct VisionParams {
   void validate() const;
 };
 
-/** Per-stage wall time of the last process() call, ms (for the benchmark). */
+/** Per-stage wall time of the last process() call, ms (for the benchmark). `undistort` is
+ *  the per-frame remap onto the rectified image, 0 when the camera has no distortion;
+ *  `total` includes it. */
 struct VisionTimings {
   double preprocess = 0, gamma = 0, canny = 0, hough = 0, select = 0, reliability = 0, total = 0;
+  double undistort = 0;
 };
 
 /** A floor line in base_link: a point and a unit direction pointing forward (+x). */
@@ -155,22 +168,36 @@ class VisionPipeline {
 
   /** Validates and replaces the parameters; takes effect on the next frame. */
   void setParams(const VisionParams& params);
-  /** Validates and replaces the camera; also resets the homography to the one it implies. */
+  /**
+   * Validates and replaces the camera; also resets the homography to the one it implies.
+   * When the camera has distortion (CameraModel::hasDistortion) the undistortion maps are
+   * computed here, once (640x480: about 1 ms, 5 ms for equidistant), and reused for every
+   * frame.
+   */
   void setCamera(const CameraModel& camera);
-  /** Uses a measured floor homography (floor base_link -> image px) instead of the mounting. */
+  /** Uses a measured floor homography (floor base_link -> rectified image px) instead of the
+   *  mounting. With distortion it must map to undistorted pixels on the camera's K (as
+   *  scripts/calibrate_floor measures it). */
   void setHomography(const Eigen::Matrix3d& H_img_from_floor);
 
   const VisionParams& params() const { return params_; }
   const CameraModel& camera() const { return camera_; }
   const Eigen::Matrix3d& homography() const { return H_img_from_floor_; }
+  /** True when process() undistorts each frame (the camera has non-zero distortion). */
+  bool undistorts() const { return undistort_; }
 
   /**
-   * Processes one frame: 8-bit, 1 or 3 channels (BGR), size equal to the camera's.
-   * Never throws for image content; throws std::invalid_argument for a wrong type or size.
+   * Processes one frame: 8-bit, 1 or 3 channels (BGR), size equal to the camera's; the raw
+   * image when the camera has distortion, else a rectified one (see the file comment).
+   * Every pixel quantity of the result (roi, segments, edges, nav lines) is in rectified
+   * pixels. Never throws for image content; throws std::invalid_argument for a wrong type
+   * or size.
    */
   VisionResult process(const cv::Mat& image);
 
-  /** Debug overlay: ROI, all Hough segments, chosen edges, nav lines and the numbers. */
+  /** Debug overlay: ROI, all Hough segments, chosen edges, nav lines and the numbers.
+   *  `image` is the frame given to process(); with distortion it is undistorted here too
+   *  (one extra remap per overlay), so the drawing matches the rectified geometry. */
   cv::Mat renderOverlay(const cv::Mat& image, const VisionResult& result) const;
 
  private:
@@ -178,8 +205,12 @@ class VisionPipeline {
   CameraModel camera_;
   Eigen::Matrix3d H_img_from_floor_;
   Eigen::Matrix3d H_floor_from_img_;
+  // Undistortion maps (rectified pixel -> raw pixel), built in setCamera; empty and
+  // unused when undistort_ is false.
+  bool undistort_ = false;
+  cv::Mat undist_map1_, undist_map2_;
   // Scratch buffers reused across frames (no allocation per frame after the first).
-  cv::Mat gray_, roi_gamma_, blurred_, edges_, bev_;
+  cv::Mat gray_, rectified_, roi_gamma_, blurred_, edges_, bev_;
 };
 
 }  // namespace composite_nav

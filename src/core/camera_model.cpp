@@ -13,6 +13,45 @@ void requireFinite(double v, const char* name) {
 }
 }  // namespace
 
+const char* distortionModelName(DistortionModel model) {
+  switch (model) {
+    case DistortionModel::None: return "none";
+    case DistortionModel::PlumbBob: return "plumb_bob";
+    case DistortionModel::RationalPolynomial: return "rational_polynomial";
+    case DistortionModel::Equidistant: return "equidistant";
+  }
+  return "unknown";
+}
+
+std::optional<DistortionModel> parseDistortionModel(const std::string& name) {
+  // camera_info leaves the field empty for a camera without a distortion calibration.
+  if (name.empty() || name == "none") return DistortionModel::None;
+  if (name == "plumb_bob") return DistortionModel::PlumbBob;
+  if (name == "rational_polynomial") return DistortionModel::RationalPolynomial;
+  if (name == "equidistant") return DistortionModel::Equidistant;
+  return std::nullopt;
+}
+
+std::size_t distortionCoefficientCount(DistortionModel model) {
+  switch (model) {
+    case DistortionModel::None: return 0;
+    case DistortionModel::PlumbBob: return 5;
+    case DistortionModel::RationalPolynomial: return 8;
+    case DistortionModel::Equidistant: return 4;
+  }
+  return 0;
+}
+
+bool CameraModel::hasDistortion() const {
+  if (distortion_model == DistortionModel::None) return false;
+  // An equidistant lens maps the ray angle linearly to the image radius even with zero
+  // coefficients, which is not a pinhole: it always needs undistorting.
+  if (distortion_model == DistortionModel::Equidistant) return true;
+  for (double d : D)
+    if (d != 0.0) return true;
+  return false;
+}
+
 void CameraModel::validate() const {
   requireFinite(fx, "fx");
   requireFinite(fy, "fy");
@@ -27,6 +66,14 @@ void CameraModel::validate() const {
   if (width <= 0 || height <= 0) throw std::invalid_argument("CameraModel: width and height must be > 0");
   if (cam_z <= 0) throw std::invalid_argument("CameraModel.cam_z must be > 0 (camera above the floor)");
   if (std::abs(cam_pitch) >= M_PI / 2) throw std::invalid_argument("CameraModel.cam_pitch must be in (-pi/2, pi/2)");
+  const std::size_t n = distortionCoefficientCount(distortion_model);
+  if (n == 0 && distortion_model != DistortionModel::None)
+    throw std::invalid_argument("CameraModel.distortion_model is not a known model");
+  if (D.size() != n)
+    throw std::invalid_argument("CameraModel.D has " + std::to_string(D.size()) + " coefficients, distortion_model " +
+                                distortionModelName(distortion_model) + " needs " + std::to_string(n));
+  for (std::size_t i = 0; i < D.size(); ++i)
+    if (!std::isfinite(D[i])) throw std::invalid_argument("CameraModel.D[" + std::to_string(i) + "] is not finite");
 }
 
 Eigen::Matrix3d CameraModel::rotationBaseFromOptical() const {

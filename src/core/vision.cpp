@@ -5,6 +5,7 @@
 #include <chrono>
 #include <limits>
 #include <cmath>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
 
@@ -157,8 +158,26 @@ void VisionPipeline::setParams(const VisionParams& params) {
 
 void VisionPipeline::setCamera(const CameraModel& camera) {
   camera.validate();
-  camera_ = camera;
+  cv::Mat map1, map2;
+  if (camera.hasDistortion()) {
+    // The rectified image keeps K as its camera matrix, so the homography of the mounting
+    // (built from K) and a floor calibration made on undistorted pixels stay valid as is.
+    const cv::Matx33d K(camera.fx, 0, camera.cx, 0, camera.fy, camera.cy, 0, 0, 1);
+    const cv::Mat D(camera.D, true);
+    const cv::Size size(camera.width, camera.height);
+    // Fixed-point maps (CV_16SC2 + interpolation table): remap's fastest path, with
+    // 1/32 px interpolation steps, far below the edge localisation error.
+    if (camera.distortion_model == DistortionModel::Equidistant)
+      cv::fisheye::initUndistortRectifyMap(K, D, cv::Matx33d::eye(), K, size, CV_16SC2, map1, map2);
+    else
+      cv::initUndistortRectifyMap(K, D, cv::Matx33d::eye(), K, size, CV_16SC2, map1, map2);
+  }
+  // Commit only once everything that can throw has succeeded.
   setHomography(camera.floorToImage());
+  camera_ = camera;
+  undistort_ = !map1.empty();
+  undist_map1_ = map1;
+  undist_map2_ = map2;
 }
 
 void VisionPipeline::setHomography(const Eigen::Matrix3d& H) {
@@ -189,7 +208,19 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   // Never assign the caller's image to a member buffer: a later cvtColor into that
   // buffer would write through into the caller's (possibly freed) memory.
   if (image.channels() == 3) cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
-  const cv::Mat gray = image.channels() == 3 ? gray_ : image;
+  cv::Mat gray = image.channels() == 3 ? gray_ : image;
+  r.timings.preprocess = msSince(t0);
+  if (undistort_) {
+    // Everything downstream works on grey only, so undistorting the grey image gives
+    // the same result as undistorting the colour frame at a third of the cost.
+    // Replicating the border (rather than filling black) keeps the rectified corners
+    // that fall outside the raw frame from drawing artificial edges for Canny.
+    t0 = Clock::now();
+    cv::remap(gray, rectified_, undist_map1_, undist_map2_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    gray = rectified_;
+    r.timings.undistort = msSince(t0);
+  }
+  t0 = Clock::now();
   const int x0 = static_cast<int>(std::floor(P.roi_left * image.cols));
   const int x1 = static_cast<int>(std::ceil(P.roi_right * image.cols));
   const int y0 = static_cast<int>(std::floor(P.roi_top * image.rows));
@@ -202,7 +233,7 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
     cv::compare(roi, P.saturation_level, sat, cv::CMP_GE);
     r.saturated_fraction = static_cast<double>(cv::countNonZero(sat)) / roi.total();
   }
-  r.timings.preprocess = msSince(t0);
+  r.timings.preprocess += msSince(t0);
 
   // --- Adaptive gamma (eq. 3-4) ----------------------------------------------------
   t0 = Clock::now();
@@ -453,12 +484,18 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   return finish("ok");
 }
 
-cv::Mat VisionPipeline::renderOverlay(const cv::Mat& image, const VisionResult& res) const {
+cv::Mat VisionPipeline::renderOverlay(const cv::Mat& image_in, const VisionResult& res) const {
+  // The result's pixels are rectified ones: draw them on the rectified frame.
+  cv::Mat image = image_in;
+  if (undistort_ && image_in.cols == camera_.width && image_in.rows == camera_.height)
+    cv::remap(image_in, image, undist_map1_, undist_map2_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   cv::Mat out;
   if (image.channels() == 1)
     cv::cvtColor(image, out, cv::COLOR_GRAY2BGR);
-  else
+  else if (image.data == image_in.data)
     out = image.clone();
+  else
+    out = image;
   cv::rectangle(out, res.roi, cv::Scalar(0, 200, 255), 1);
   for (const auto& s : res.segments)
     cv::line(out, cv::Point2f(s[0], s[1]), cv::Point2f(s[2], s[3]), cv::Scalar(255, 120, 0), 1, cv::LINE_AA);

@@ -80,6 +80,17 @@ PYBIND11_MODULE(_core, m) {
       .def_readwrite("cam_z", &CameraModel::cam_z)
       .def_readwrite("cam_pitch", &CameraModel::cam_pitch)
       .def_readwrite("cam_roll", &CameraModel::cam_roll)
+      // The model as its camera_info string ("none", "plumb_bob", "rational_polynomial",
+      // "equidistant"); D is copied in and out as a list (assign it whole).
+      .def_property("distortion_model",
+                    [](const CameraModel& c) { return std::string(distortionModelName(c.distortion_model)); },
+                    [](CameraModel& c, const std::string& name) {
+                      const auto model = parseDistortionModel(name);
+                      if (!model) throw std::invalid_argument("CameraModel.distortion_model: unknown model '" + name + "'");
+                      c.distortion_model = *model;
+                    })
+      .def_readwrite("D", &CameraModel::D)
+      .def("has_distortion", &CameraModel::hasDistortion)
       .def("validate", &CameraModel::validate)
       .def("floor_to_image", &CameraModel::floorToImage)
       .def("project", [](const CameraModel& c, const Eigen::Vector3d& p) -> py::object {

@@ -43,6 +43,21 @@ std::string checkCameraInfo(const sensor_msgs::CameraInfo& msg) {
   if (msg.width == 0 || msg.height == 0) return "camera_info has zero width or height";
   for (double d : msg.D)
     if (!std::isfinite(d)) return "camera_info D has a non-finite entry";
+  const auto model = parseDistortionModel(msg.distortion_model);
+  if (!model)
+    return "camera_info distortion_model '" + msg.distortion_model +
+           "' is not supported (need plumb_bob, rational_polynomial, equidistant or empty)";
+  std::ostringstream os;
+  if (*model == DistortionModel::None) {
+    // An empty model is how an uncalibrated lens is published; coefficients without a
+    // model cannot be interpreted, so only zeros are accepted there.
+    for (double d : msg.D)
+      if (d != 0.0) return "camera_info D is non-zero but distortion_model is empty";
+  } else if (msg.D.size() != distortionCoefficientCount(*model)) {
+    os << "camera_info D has " << msg.D.size() << " coefficients, distortion_model " << msg.distortion_model
+       << " needs " << distortionCoefficientCount(*model);
+    return os.str();
+  }
   return "";
 }
 
@@ -53,6 +68,14 @@ void applyCameraInfo(const sensor_msgs::CameraInfo& msg, CameraModel* cam) {
   cam->cy = msg.K[5];
   cam->width = static_cast<int>(msg.width);
   cam->height = static_cast<int>(msg.height);
+  // An unknown model leaves the camera without distortion; checkCameraInfo rejects such
+  // a message before it gets here.
+  const DistortionModel model = parseDistortionModel(msg.distortion_model).value_or(DistortionModel::None);
+  cam->distortion_model = model;
+  if (model == DistortionModel::None)
+    cam->D.clear();  // zeros (the only coefficients checkCameraInfo accepts here) mean none
+  else
+    cam->D.assign(msg.D.begin(), msg.D.end());
 }
 
 }  // namespace ros_conv

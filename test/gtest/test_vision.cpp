@@ -4,7 +4,10 @@
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
+#include <string>
+#include <vector>
 
 #include "composite_nav/synthetic_aisle.h"
 #include "composite_nav/vision.h"
@@ -243,4 +246,254 @@ TEST(Vision, NeverWritesIntoTheCallersImage) {
   a.robot_y = -0.1;
   pipe.process(renderSyntheticAisle(cam, a));
   EXPECT_EQ(cv::norm(mono, mono_copy, cv::NORM_INF), 0.0);
+}
+
+// --- Lens distortion -------------------------------------------------------------------
+
+namespace {
+
+CameraModel withDistortion(DistortionModel model, std::vector<double> D) {
+  CameraModel cam;
+  cam.distortion_model = model;
+  cam.D = std::move(D);
+  return cam;
+}
+
+// Raw pixel -> the ideal (pinhole) pixel whose ray lands on it, for the camera's lens.
+std::vector<cv::Point2f> idealFromRaw(const CameraModel& cam, const std::vector<cv::Point2f>& raw) {
+  const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  std::vector<cv::Point2f> ideal;
+  if (cam.distortion_model == DistortionModel::Equidistant)
+    cv::fisheye::undistortPoints(raw, ideal, K, cam.D, cv::noArray(), K);
+  else
+    cv::undistortPoints(raw, ideal, K, cam.D, cv::noArray(), K,
+                        cv::TermCriteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 100, 1e-12));
+  return ideal;
+}
+
+// Ideal pixels -> raw pixels through the forward lens model (to check the inverse above).
+std::vector<cv::Point2f> rawFromIdeal(const CameraModel& cam, const std::vector<cv::Point2f>& ideal) {
+  const cv::Matx33d K(cam.fx, 0, cam.cx, 0, cam.fy, cam.cy, 0, 0, 1);
+  std::vector<cv::Point3f> rays;
+  for (const auto& p : ideal)
+    rays.emplace_back(static_cast<float>((p.x - cam.cx) / cam.fx), static_cast<float>((p.y - cam.cy) / cam.fy), 1.f);
+  std::vector<cv::Point2f> raw;
+  const cv::Vec3d zero(0, 0, 0);
+  if (cam.distortion_model == DistortionModel::Equidistant)
+    cv::fisheye::projectPoints(rays, raw, zero, zero, K, cam.D);
+  else
+    cv::projectPoints(rays, zero, zero, K, cam.D, raw);
+  return raw;
+}
+
+// The frame a camera with `lens` would see: the aisle is ray cast through the ideal
+// pinhole on a canvas padded so that every raw pixel's ray is inside it, then resampled
+// at the ideal position of each raw pixel. `ideal` receives the pinhole frame of the same
+// rendering (same noise), i.e. the exact rectified image.
+cv::Mat renderDistorted(const CameraModel& lens, const SyntheticAisle& a, cv::Mat* ideal, double* inverse_err_px) {
+  const int pad = 200;
+  CameraModel big = lens;
+  big.distortion_model = DistortionModel::None;
+  big.D.clear();
+  big.width += 2 * pad;
+  big.height += 2 * pad;
+  big.cx += pad;
+  big.cy += pad;
+  const cv::Mat canvas = renderSyntheticAisle(big, a);
+  *ideal = canvas(cv::Rect(pad, pad, lens.width, lens.height)).clone();
+  std::vector<cv::Point2f> raw;
+  for (int v = 0; v < lens.height; ++v)
+    for (int u = 0; u < lens.width; ++u) raw.emplace_back(static_cast<float>(u), static_cast<float>(v));
+  const std::vector<cv::Point2f> id = idealFromRaw(lens, raw);
+  cv::Mat mx(lens.height, lens.width, CV_32F), my(lens.height, lens.width, CV_32F);
+  for (int v = 0; v < lens.height; ++v)
+    for (int u = 0; u < lens.width; ++u) {
+      const cv::Point2f& p = id[static_cast<size_t>(v) * lens.width + u];
+      mx.at<float>(v, u) = p.x + pad;
+      my.at<float>(v, u) = p.y + pad;
+    }
+  // How well the iterative inverse inverts the lens, on a sparse grid.
+  std::vector<cv::Point2f> sub_raw, sub_id;
+  for (size_t i = 0; i < raw.size(); i += 97) {
+    sub_raw.push_back(raw[i]);
+    sub_id.push_back(id[i]);
+  }
+  const std::vector<cv::Point2f> back = rawFromIdeal(lens, sub_id);
+  double err = 0;
+  for (size_t i = 0; i < back.size(); ++i) err = std::max<double>(err, cv::norm(back[i] - sub_raw[i]));
+  *inverse_err_px = err;
+  cv::Mat out;
+  cv::remap(canvas, out, mx, my, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar::all(0));
+  return out;
+}
+
+}  // namespace
+
+class VisionDistortion : public ::testing::TestWithParam<std::tuple<DistortionModel, std::vector<double>>> {};
+
+TEST_P(VisionDistortion, UndistortedFrameRecoversPinholeGeometry) {
+  // Known answer by construction: a distorted frame, undistorted by the pipeline, must
+  // give the numbers of the exact pinhole frame; read as a pinhole it must not.
+  const auto& [model, D] = GetParam();
+  const CameraModel lens = withDistortion(model, D);
+  ASSERT_NO_THROW(lens.validate());
+  ASSERT_TRUE(lens.hasDistortion());
+  const CameraModel pinhole;  // same K and mounting, no distortion
+  for (const auto& [robot_y, yaw_deg] : {std::pair{0.15, 3.0}, std::pair{-0.2, -5.0}}) {
+    SyntheticAisle a;
+    a.robot_y = robot_y;
+    a.robot_yaw = yaw_deg * kDeg;
+    cv::Mat ideal;
+    double inverse_err = 0;
+    const cv::Mat raw = renderDistorted(lens, a, &ideal, &inverse_err);
+    ASSERT_LT(inverse_err, 0.01) << "the test's inverse lens map is not exact";
+    VisionPipeline with(VisionParams{}, lens), ref(VisionParams{}, pinhole), ignoring(VisionParams{}, pinhole);
+    EXPECT_TRUE(with.undistorts());
+    EXPECT_FALSE(ignoring.undistorts());
+    const VisionResult r_ref = ref.process(ideal);
+    const VisionResult r_with = with.process(raw);
+    const VisionResult r_ign = ignoring.process(raw);
+    ASSERT_TRUE(r_ref.valid) << r_ref.reason;
+    ASSERT_TRUE(r_with.valid) << r_with.reason;
+    const double yaw_err = std::abs(r_with.yaw - r_ref.yaw) / kDeg;
+    const double off_err = std::abs(r_with.lateral_offset - r_ref.lateral_offset);
+    const double width_err = std::abs(r_with.aisle_width - r_ref.aisle_width);
+    // Measured here: at most 0.04 deg, 1.8 mm, 1.8 mm (two resamplings blur the edges).
+    constexpr double kYawTol = 0.1, kOffTol = 0.003, kWidthTol = 0.005;
+    EXPECT_LT(yaw_err, kYawTol) << "deg";
+    EXPECT_LT(off_err, kOffTol) << "m";
+    EXPECT_LT(width_err, kWidthTol) << "m";
+    // The pinhole truth is met as well as on the exact frame.
+    const Expected e = expected(a, NavLine::Left, VisionParams{}.nav_fraction, VisionParams{}.lookahead);
+    EXPECT_NEAR(r_with.lateral_offset, e.lateral, 0.02);
+    EXPECT_NEAR(r_with.yaw_lookahead / kDeg, e.yaw_lookahead / kDeg, 0.5);
+    EXPECT_GT(r_with.timings.undistort, 0.0);
+    EXPECT_EQ(r_ref.timings.undistort, 0.0);
+    // Ignoring the lens: either no valid measurement, or a clearly worse one (measured
+    // here: yaw 0.46-2.5 deg, width 8-11 cm off).
+    if (r_ign.valid) {
+      const double ign_yaw = std::abs(r_ign.yaw - r_ref.yaw) / kDeg;
+      const double ign_width = std::abs(r_ign.aisle_width - r_ref.aisle_width);
+      EXPECT_GT(ign_yaw, 3 * kYawTol) << "deg";
+      EXPECT_GT(ign_width, 10 * kWidthTol) << "m";
+    }
+    std::printf("[ %s y=%.2f yaw=%.0f ] honoured: yaw %.3f deg, offset %.4f m, width %.4f m; ignored: %s yaw %.3f deg, "
+                "offset %.4f m, width %.4f m; remap %.3f ms\n",
+                distortionModelName(model), robot_y, yaw_deg, yaw_err, off_err, width_err, r_ign.reason.c_str(),
+                std::abs(r_ign.yaw - r_ref.yaw) / kDeg, std::abs(r_ign.lateral_offset - r_ref.lateral_offset),
+                std::abs(r_ign.aisle_width - r_ref.aisle_width), r_with.timings.undistort);
+    // The overlay is drawn on the rectified frame, at the camera's size.
+    const cv::Mat overlay = with.renderOverlay(raw, r_with);
+    EXPECT_EQ(overlay.size(), raw.size());
+    EXPECT_EQ(overlay.type(), CV_8UC3);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Lenses, VisionDistortion,
+    ::testing::Values(
+        // A wide-angle barrel lens with some decentring.
+        std::make_tuple(DistortionModel::PlumbBob, std::vector<double>{-0.25, 0.07, 0.001, -0.0015, 0.0}),
+        // Barrel as a rational function (k1..k3 over k4..k6).
+        std::make_tuple(DistortionModel::RationalPolynomial,
+                        std::vector<double>{0.35, -0.05, 0.0008, 0.0005, 0.0, 0.6, -0.02, 0.0}),
+        // Equidistant: r = f * theta (1 + k1 theta^2 + ...).
+        std::make_tuple(DistortionModel::Equidistant, std::vector<double>{0.02, -0.01, 0.0, 0.0})),
+    [](const ::testing::TestParamInfo<VisionDistortion::ParamType>& info) {
+      return std::string(distortionModelName(std::get<0>(info.param)));
+    });
+
+TEST(CameraModel, ValidateRejectsBadDistortion) {
+  auto message = [](const CameraModel& c) -> std::string {
+    try {
+      c.validate();
+    } catch (const std::invalid_argument& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_EQ(message(CameraModel{}), "");
+  EXPECT_EQ(message(withDistortion(DistortionModel::PlumbBob, {0.1, 0, 0, 0, 0})), "");
+  EXPECT_EQ(message(withDistortion(DistortionModel::RationalPolynomial, std::vector<double>(8, 0.01))), "");
+  EXPECT_EQ(message(withDistortion(DistortionModel::Equidistant, {0, 0, 0, 0})), "");
+  // Wrong count for the model: the message names D, the model and the counts.
+  const std::string m4 = message(withDistortion(DistortionModel::PlumbBob, {0.1, 0, 0, 0}));
+  EXPECT_NE(m4.find("CameraModel.D"), std::string::npos) << m4;
+  EXPECT_NE(m4.find("plumb_bob"), std::string::npos) << m4;
+  EXPECT_NE(m4.find("4"), std::string::npos) << m4;
+  EXPECT_NE(m4.find("5"), std::string::npos) << m4;
+  EXPECT_NE(message(withDistortion(DistortionModel::PlumbBob, {})).find("CameraModel.D"), std::string::npos);
+  EXPECT_NE(message(withDistortion(DistortionModel::RationalPolynomial, {0.1, 0, 0, 0, 0})).find("CameraModel.D"),
+            std::string::npos);
+  EXPECT_NE(message(withDistortion(DistortionModel::Equidistant, {0.1, 0, 0, 0, 0})).find("CameraModel.D"),
+            std::string::npos);
+  EXPECT_NE(message(withDistortion(DistortionModel::None, {0.0, 0, 0, 0, 0})).find("CameraModel.D"),
+            std::string::npos);
+  // Non-finite coefficients: the message names the entry.
+  EXPECT_NE(message(withDistortion(DistortionModel::PlumbBob, {0.1, NAN, 0, 0, 0})).find("CameraModel.D[1]"),
+            std::string::npos);
+  EXPECT_NE(message(withDistortion(DistortionModel::PlumbBob, {0.1, 0, 0, 0, INFINITY})).find("CameraModel.D[4]"),
+            std::string::npos);
+  CameraModel bad_enum;
+  bad_enum.distortion_model = static_cast<DistortionModel>(42);
+  EXPECT_NE(message(bad_enum).find("CameraModel.distortion_model"), std::string::npos);
+  // The pipeline refuses such a camera and keeps the one it had.
+  VisionPipeline pipe(VisionParams{}, CameraModel{});
+  EXPECT_THROW(pipe.setCamera(withDistortion(DistortionModel::PlumbBob, {0.1, NAN, 0, 0, 0})), std::invalid_argument);
+  EXPECT_THROW(pipe.setCamera(withDistortion(DistortionModel::PlumbBob, {0.1, 0, 0})), std::invalid_argument);
+  EXPECT_EQ(pipe.camera().distortion_model, DistortionModel::None);
+  EXPECT_FALSE(pipe.undistorts());
+  // Names round-trip as in camera_info.
+  for (DistortionModel m : {DistortionModel::None, DistortionModel::PlumbBob, DistortionModel::RationalPolynomial,
+                            DistortionModel::Equidistant})
+    EXPECT_EQ(parseDistortionModel(distortionModelName(m)), m);
+  EXPECT_EQ(parseDistortionModel(""), DistortionModel::None);
+  EXPECT_FALSE(parseDistortionModel("fisheye").has_value());
+  EXPECT_FALSE(parseDistortionModel("Plumb_Bob").has_value());
+}
+
+TEST(Vision, ZeroDistortionIsIdenticalToNone) {
+  // All-zero coefficients are a pinhole: no remap, and bit-identical numbers to a camera
+  // without distortion fields, including after switching away from a distorted camera.
+  const CameraModel none;
+  const CameraModel zero_pb = withDistortion(DistortionModel::PlumbBob, std::vector<double>(5, 0.0));
+  const CameraModel zero_rp = withDistortion(DistortionModel::RationalPolynomial, std::vector<double>(8, 0.0));
+  EXPECT_FALSE(zero_pb.hasDistortion());
+  EXPECT_FALSE(zero_rp.hasDistortion());
+  EXPECT_TRUE(withDistortion(DistortionModel::Equidistant, std::vector<double>(4, 0.0)).hasDistortion());
+  VisionPipeline p_none(VisionParams{}, none), p_pb(VisionParams{}, zero_pb), p_rp(VisionParams{}, zero_rp);
+  VisionPipeline p_switched(VisionParams{}, withDistortion(DistortionModel::PlumbBob, {-0.2, 0.05, 0, 0, 0}));
+  EXPECT_TRUE(p_switched.undistorts());
+  p_switched.setCamera(zero_pb);
+  for (VisionPipeline* p : {&p_none, &p_pb, &p_rp, &p_switched}) EXPECT_FALSE(p->undistorts());
+  for (double yaw_deg : {-4.0, 0.0, 5.0}) {
+    SyntheticAisle a;
+    a.robot_yaw = yaw_deg * kDeg;
+    a.robot_y = -0.1;
+    a.glare = yaw_deg > 0 ? 0.6 : 0.0;
+    const cv::Mat img = renderSyntheticAisle(none, a);
+    const VisionResult r0 = p_none.process(img);
+    ASSERT_TRUE(r0.valid) << r0.reason;
+    for (VisionPipeline* p : {&p_pb, &p_rp, &p_switched}) {
+      const VisionResult r = p->process(img);
+      EXPECT_EQ(r.timings.undistort, 0.0);
+      EXPECT_EQ(r.valid, r0.valid);
+      EXPECT_EQ(r.reason, r0.reason);
+      // Exact equality on purpose: the same pixels must go through the same code.
+      EXPECT_EQ(r.yaw, r0.yaw);
+      EXPECT_EQ(r.yaw_line, r0.yaw_line);
+      EXPECT_EQ(r.lateral_offset, r0.lateral_offset);
+      EXPECT_EQ(r.lateral_offsets, r0.lateral_offsets);
+      EXPECT_EQ(r.aisle_width, r0.aisle_width);
+      EXPECT_EQ(r.width_variance, r0.width_variance);
+      EXPECT_EQ(r.reliability_paper, r0.reliability_paper);
+      EXPECT_EQ(r.reliability_improved, r0.reliability_improved);
+      EXPECT_EQ(r.saturated_fraction, r0.saturated_fraction);
+      EXPECT_EQ(r.gamma, r0.gamma);
+      EXPECT_EQ(r.segments, r0.segments);
+      EXPECT_EQ(r.left_edge, r0.left_edge);
+      EXPECT_EQ(r.right_edge, r0.right_edge);
+      EXPECT_EQ(cv::norm(p->renderOverlay(img, r), p_none.renderOverlay(img, r0), cv::NORM_INF), 0.0);
+    }
+  }
 }
