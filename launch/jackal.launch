@@ -11,9 +11,10 @@
   <arg name="scan" default="/scan" doc="LMS111"/>
   <arg name="odom" default="/jackal_velocity_controller/odom"/>
   <arg name="map_file" doc="map_server YAML of the house (origin at the south-west floor corner)"/>
-  <arg name="route_file" doc="route YAML (config/routes/*.yaml format)"/>
+  <arg name="route_file" doc="route YAML (format: doc/ROUTES.md)"/>
   <arg name="mode" default="0" doc="0 fusion, 1 vision_only, 2 laser_only"/>
-  <arg name="reliability_model" default="1" doc="0 paper, 1 improved"/>
+  <arg name="variant" default="improved" doc="improved | paper (the paper's pipeline as published)"/>
+  <arg name="reliability_model" default="" doc="0 paper, 1 improved; empty: the variant's"/>
   <arg name="cmd_vel" default="/cmd_vel" doc="/composite_nav/cmd_vel for a twist_mux"/>
   <arg name="wrapper_mode" default="false" doc="true: correct cmd_vel_in from an upstream planner"/>
   <arg name="cmd_vel_in" default="/composite_nav/cmd_vel_in"/>
@@ -33,7 +34,7 @@
   <arg name="fusion_params" default="$(find composite_nav)/config/fusion.yaml"/>
   <!-- What the fusion listens to (a test may insert relays between the nodelets) -->
   <arg name="fusion_observation" default="/composite_nav/aisle_observation"/>
-  <arg name="fusion_laser_yaw" default="/composite_nav/laser_yaw"/>
+  <arg name="fusion_localizer_status" default="/composite_nav/localizer_status"/>
 
   <node pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen">
     <param name="num_worker_threads" value="4"/>
@@ -45,6 +46,7 @@
     <arg name="image" value="$(arg image)"/>
     <arg name="camera_info" value="$(arg camera_info)"/>
     <arg name="nav_line" value="$(arg nav_line)"/>
+    <arg name="variant" value="$(arg variant)"/>
     <arg name="cam_x" value="$(arg cam_x)"/>
     <arg name="cam_y" value="$(arg cam_y)"/>
     <arg name="cam_z" value="$(arg cam_z)"/>
@@ -58,9 +60,8 @@
     <remap from="scan" to="$(arg scan)"/>
     <remap from="odom" to="$(arg odom)"/>
     <remap from="amcl_pose" to="/composite_nav/amcl_pose"/>
-    <remap from="laser_yaw" to="/composite_nav/laser_yaw"/>
+    <remap from="localizer_status" to="/composite_nav/localizer_status"/>
     <param name="map_file" value="$(arg map_file)"/>
-    <param name="route_file" value="$(arg route_file)"/>
     <param if="$(eval initial_pose_x != '')" name="initial_pose_x" value="$(arg initial_pose_x)"/>
     <param if="$(eval initial_pose_y != '')" name="initial_pose_y" value="$(arg initial_pose_y)"/>
     <param if="$(eval initial_pose_x != '')" name="initial_pose_a" value="$(arg initial_pose_a)"/>
@@ -72,12 +73,13 @@
     <arg name="start_manager" value="false"/>
     <arg name="route_file" value="$(arg route_file)"/>
     <arg name="observation" value="$(arg fusion_observation)"/>
-    <arg name="laser_yaw" value="$(arg fusion_laser_yaw)"/>
+    <arg name="localizer_status" value="$(arg fusion_localizer_status)"/>
     <arg name="odom" value="$(arg odom)"/>
     <arg name="cmd_vel" value="$(arg cmd_vel)"/>
     <arg name="cmd_vel_in" value="$(arg cmd_vel_in)"/>
     <arg name="mode" value="$(arg mode)"/>
     <arg name="reliability_model" value="$(arg reliability_model)"/>
+    <arg name="variant" value="$(arg variant)"/>
     <arg name="wrapper_mode" value="$(arg wrapper_mode)"/>
     <arg name="params" value="$(arg fusion_params)"/>
   </include>

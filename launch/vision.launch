@@ -14,6 +14,7 @@
   <arg name="debug_image" default="/composite_nav/vision_debug"/>
   <arg name="base_frame" default="base_link"/>
   <arg name="nav_line" default="0" doc="0 left, 1 right"/>
+  <arg name="variant" default="improved" doc="improved | paper: edge rule and yaw preset (README)"/>
   <arg name="cam_x" default="0.20"/>
   <arg name="cam_y" default="0.0"/>
   <arg name="cam_z" default="0.50"/>
@@ -30,6 +31,7 @@
     <remap from="vision_debug" to="$(arg debug_image)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
     <param name="nav_line" value="$(arg nav_line)"/>
+    <param name="variant" value="$(arg variant)"/>
     <param name="cam_x" value="$(arg cam_x)"/>
     <param name="cam_y" value="$(arg cam_y)"/>
     <param name="cam_z" value="$(arg cam_z)"/>

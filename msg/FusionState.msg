@@ -36,6 +36,7 @@ uint8 phase
 int32 leg                       # index of the leg being driven (expanded route)
 float64 along                   # m along the leg
 float64 lateral_laser           # laser pose's signed distance from the leg's path (+ left), m; NaN if none
+float64 now                     # the step's time as the core saw it, s (the header stamp, unrounded)
 float64 dt                      # s since the previous step
 float64 yaw_rate                # odometry yaw rate used for the prediction, rad/s
 time vision_stamp               # stamp of the vision observation in use (0: none)

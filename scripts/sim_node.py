@@ -13,7 +13,10 @@ import os
 import sys
 import time
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src"))
+try:
+    import composite_nav._core  # noqa: F401  (catkin devel space or installed: the package with its bindings)
+except ImportError:
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "src"))
 
 STEP = 0.01  # s of sim time per physics step (ground truth at 100 Hz)
 

@@ -352,6 +352,7 @@ class FusionNodelet : public nodelet::Nodelet {
     st->leg = out.leg;
     st->along = out.along;
     st->lateral_laser = out.lateral_laser;
+    st->now = now;
     st->dt = dt;
     st->yaw_rate = yaw_rate_used;
     st->vision_stamp = last_vision_stamp_;

@@ -165,7 +165,8 @@ class VisionNodelet : public nodelet::Nodelet {
     CameraModel cam = camera_;
     ros_conv::applyCameraInfo(*msg, &cam);
     if (cam.fx == camera_.fx && cam.fy == camera_.fy && cam.cx == camera_.cx && cam.cy == camera_.cy &&
-        cam.width == camera_.width && cam.height == camera_.height && have_info_)
+        cam.width == camera_.width && cam.height == camera_.height && cam.distortion_model == camera_.distortion_model &&
+        cam.D == camera_.D && have_info_)
       return;
     try {
       cam.validate();

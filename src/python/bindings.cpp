@@ -13,12 +13,8 @@ namespace py = pybind11;
 using namespace composite_nav;
 
 // Components that live in their own binding file register themselves here.
-#ifdef CN_HAVE_LOCALIZER
 void bindLocalizer(pybind11::module_& m);
-#endif
-#ifdef CN_HAVE_CONTROL
 void bindControl(pybind11::module_& m);
-#endif
 
 namespace {
 
@@ -123,20 +119,24 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("reliability", &VisionTimings::reliability)
       .def_readonly("total", &VisionTimings::total);
 
+  // Writable, so that a replay can rebuild a result from a recorded AisleObservation.
   py::class_<VisionResult>(m, "VisionResult")
-      .def_readonly("valid", &VisionResult::valid)
-      .def_readonly("reason", &VisionResult::reason)
-      .def_readonly("nav_line", &VisionResult::nav_line)
-      .def_readonly("yaw", &VisionResult::yaw)
-      .def_readonly("yaw_line", &VisionResult::yaw_line)
-      .def_readonly("yaw_lookahead", &VisionResult::yaw_lookahead)
-      .def_readonly("lateral_offset", &VisionResult::lateral_offset)
-      .def_readonly("aisle_width", &VisionResult::aisle_width)
-      .def_property_readonly("lateral_offsets", [](const VisionResult& r) { return py::make_tuple(r.lateral_offsets[0], r.lateral_offsets[1]); })
-      .def_property_readonly("yaw_lookaheads", [](const VisionResult& r) { return py::make_tuple(r.yaw_lookaheads[0], r.yaw_lookaheads[1]); })
-      .def_readonly("reliability", &VisionResult::reliability)
-      .def_readonly("reliability_paper", &VisionResult::reliability_paper)
-      .def_readonly("reliability_improved", &VisionResult::reliability_improved)
+      .def(py::init<>())
+      .def_readwrite("valid", &VisionResult::valid)
+      .def_readwrite("reason", &VisionResult::reason)
+      .def_readwrite("nav_line", &VisionResult::nav_line)
+      .def_readwrite("yaw", &VisionResult::yaw)
+      .def_readwrite("yaw_line", &VisionResult::yaw_line)
+      .def_readwrite("yaw_lookahead", &VisionResult::yaw_lookahead)
+      .def_readwrite("lateral_offset", &VisionResult::lateral_offset)
+      .def_readwrite("aisle_width", &VisionResult::aisle_width)
+      .def_property("lateral_offsets", [](const VisionResult& r) { return py::make_tuple(r.lateral_offsets[0], r.lateral_offsets[1]); },
+                    [](VisionResult& r, const std::array<double, 2>& v) { r.lateral_offsets = v; })
+      .def_property("yaw_lookaheads", [](const VisionResult& r) { return py::make_tuple(r.yaw_lookaheads[0], r.yaw_lookaheads[1]); },
+                    [](VisionResult& r, const std::array<double, 2>& v) { r.yaw_lookaheads = v; })
+      .def_readwrite("reliability", &VisionResult::reliability)
+      .def_readwrite("reliability_paper", &VisionResult::reliability_paper)
+      .def_readwrite("reliability_improved", &VisionResult::reliability_improved)
       .def_readonly("width_variance", &VisionResult::width_variance)
       .def_readonly("saturated_fraction", &VisionResult::saturated_fraction)
       .def_readonly("edge_parallelism", &VisionResult::edge_parallelism)
@@ -224,10 +224,6 @@ PYBIND11_MODULE(_core, m) {
   m.def("fuse_eq13", &fuseEq13);
   m.def("fuse_yaw", &fuseYaw, py::arg("vision"), py::arg("laser"), py::arg("now"), py::arg("params"));
 
-#ifdef CN_HAVE_LOCALIZER
   bindLocalizer(m);
-#endif
-#ifdef CN_HAVE_CONTROL
   bindControl(m);
-#endif
 }

@@ -33,6 +33,11 @@ Parameters (private):
     state:       {topic (composite_nav/FusionState), windows: [{from, to, field (reason),
                   contains | equals, min_fraction (1.0)}]}: a field of the fusion output, each
                  message timed by its header stamp (the nodelet's control step)
+    replay:      {fusion_topic, observation_topic, status_topic, fusion_node (its parameter
+                  namespace), route_file, tolerance (1e-9), min_steps, min_valid_steps}: records
+                 what the fusion nodelet consumed and published, then replays it through the
+                 bound core (composite_nav.nav.replay) and requires the same fused yaw and
+                 command at every step, for every step, with no input missing
     reach:       {along_end, by, line_offset (m, expected line = ~line shifted left by this),
                   max_lateral, along_from (0)}: the ground truth gets within along_tol (0.3) of
                  along_end before `by` (sim s), keeping |lateral error| <= max_lateral while
@@ -52,6 +57,10 @@ from nav_msgs.msg import Odometry
 
 def yaw_of(q):
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _key(t):
+    return int(t.secs) * 1_000_000_000 + int(t.nsecs)
 
 
 def wrap(a):
@@ -164,6 +173,14 @@ class Checker(unittest.TestCase):
                     t = m.header.stamp.to_sec()
                     s["msgs"].append((t if t > 0 else rospy.get_rostime().to_sec(), m))
                 rospy.Subscriber(c["topic"], FusionState, on_state, queue_size=1000)
+            elif kind == "replay":
+                from composite_nav.msg import AisleObservation, FusionState, LocalizerStatus
+                s["obs"], s["status"] = {}, {}
+                rospy.Subscriber(c["observation_topic"], AisleObservation,
+                                 lambda m, s=s: s["obs"].__setitem__(_key(m.header.stamp), m), queue_size=10000)
+                rospy.Subscriber(c["status_topic"], LocalizerStatus,
+                                 lambda m, s=s: s["status"].__setitem__(_key(m.header.stamp), m), queue_size=10000)
+                rospy.Subscriber(c["fusion_topic"], FusionState, lambda m, s=s: s["msgs"].append(m), queue_size=10000)
             elif kind == "reach":
                 pass  # ground truth only
             else:
@@ -258,6 +275,8 @@ class Checker(unittest.TestCase):
                 self.check_state(c, msgs, t_first)
             elif kind == "reach":
                 self.check_reach(c, truth, line)
+            elif kind == "replay":
+                self.check_replay(c, s)
 
     @staticmethod
     def _window(msgs, t_first, w):
@@ -327,6 +346,19 @@ class Checker(unittest.TestCase):
             self.assertTrue(vals, "no %s messages in [%.1f, %.1f)" % (c["topic"], w["from"], w["to"]))
             self.assertGreaterEqual(frac, w.get("min_fraction", 1.0), "%s in [%.1f, %.1f): %s"
                                     % (field, w["from"], w["to"], sorted(set(map(str, vals)))[:5]))
+
+    def check_replay(self, c, s):
+        from composite_nav import _core
+        from composite_nav.nav import replay as rp
+        params = rp.navigation_params(rospy.get_param(c["fusion_node"]))
+        route = _core.load_route_file(c["route_file"])
+        res = rp.replay(params, route, s["obs"], s["status"], s["msgs"], c.get("tolerance", 1e-9))
+        rospy.loginfo("replay %s: %s", c["fusion_topic"], res.summary())
+        print("replay:", res.summary())
+        self.assertGreaterEqual(res.steps, c.get("min_steps", 1), "too few fusion steps: " + res.summary())
+        self.assertGreaterEqual(res.valid_steps, c.get("min_valid_steps", 1), "too few fused steps: " + res.summary())
+        self.assertEqual(res.missing_inputs, 0, "inputs the fusion used were not received here: " + res.summary())
+        self.assertIsNone(res.first_mismatch, "%s (%s)" % (res.first_mismatch, res.summary()))
 
     def check_reach(self, c, truth, line):
         with truth.lock:

@@ -16,6 +16,7 @@ from __future__ import annotations
 import math
 import tempfile
 from dataclasses import dataclass, field
+from types import SimpleNamespace
 from typing import Callable, Dict, List, Optional
 
 import numpy as np
@@ -47,6 +48,7 @@ class RunConfig:
     stuck_time: float = 20.0         # s without moving 1 cm (stopped, or pushing against a cage row) before giving up
     nav_overrides: Dict[str, float] = field(default_factory=dict)
     sim_overrides: Dict[str, float] = field(default_factory=dict)  # e.g. {"glare.intensity": 20}
+    record: bool = False             # keep what the navigator consumed, in the fusion nodelet's terms (RunResult.records)
 
 
 @dataclass
@@ -62,6 +64,10 @@ class RunResult:
     line: np.ndarray      # (2, 2) expected line
     finished: bool        # route done by the navigator AND within END_TOLERANCE of its end (ground truth)
     route_done: bool = False  # the navigator's own word (its progress estimate), whatever the truth
+    # With RunConfig.record: {"observations": {stamp: obs}, "statuses": {stamp: status}, "steps": [state],
+    # "params": NavigationParams, "route": route spec}, shaped like the nodelets' AisleObservation,
+    # LocalizerStatus and FusionState, for composite_nav.nav.replay.
+    records: Optional[Dict[str, object]] = None
 
 
 def _variant(variant: str) -> "_core.Variant":
@@ -97,6 +103,24 @@ def _camera(sim) -> "_core.CameraModel":
     for k in ("fx", "fy", "cx", "cy", "width", "height", "cam_x", "cam_y", "cam_z", "cam_pitch", "cam_roll"):
         setattr(c, k, getattr(sim.camera, k))
     return c
+
+
+def _observation_record(r, stamp: float, yaw_mode) -> SimpleNamespace:
+    """The AisleObservation fields the fusion reads (composite_nav.nav.replay.vision_result)."""
+    return SimpleNamespace(header=SimpleNamespace(stamp=stamp), valid=r.valid, reason=r.reason, yaw=r.yaw,
+                           yaw_line=r.yaw_line, yaw_lookahead=r.yaw_lookahead, lateral_offset=r.lateral_offset,
+                           aisle_width=r.aisle_width, lateral_offsets=list(r.lateral_offsets),
+                           yaw_lookaheads=list(r.yaw_lookaheads), reliability=r.reliability,
+                           reliability_paper=r.reliability_paper, reliability_improved=r.reliability_improved,
+                           yaw_mode=int(yaw_mode))
+
+
+def _status_record(e, stamp: float) -> SimpleNamespace:
+    """The LocalizerStatus fields the fusion reads (composite_nav.nav.replay.localizer_estimate)."""
+    cov = np.asarray(e.covariance, dtype=float).reshape(-1)
+    return SimpleNamespace(header=SimpleNamespace(stamp=stamp), valid=e.valid, reason=e.reason, state=int(e.state),
+                           pose=SimpleNamespace(x=e.x, y=e.y, theta=e.yaw), covariance=list(cov),
+                           match_score=e.match_score, particles=e.particles)
 
 
 def _truncated(spec, length: float):
@@ -149,17 +173,27 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     route_len = sum(math.hypot(l.x1 - l.x0, l.y1 - l.y0) for l in nav_legs)
     max_time = min(cfg.max_time, 2.0 * route_len / nav.params.max_vel_x + 20.0)
     anchor = (0.0, s.gt_pose)  # (time, pose) of the last move of more than 1 cm
+    rec = {"observations": {}, "statuses": {}, "steps": [], "params": nav.params, "route": list(sc.route_spec)} \
+        if cfg.record else None
+    last_vision = last_laser = 0.0
     while t < max_time and not nav.done:
         s = sim.step(v, w, cfg.sim_dt)
         t = s.t
         for stamp, img in s.images:
-            nav.set_vision(_core.vision_input(vision.process(img), stamp, vp.yaw_mode))
+            r = vision.process(img)
+            nav.set_vision(_core.vision_input(r, stamp, vp.yaw_mode))
+            last_vision = stamp
+            if rec is not None:
+                rec["observations"][stamp] = _observation_record(r, stamp, vp.yaw_mode)
         for stamp, ranges in s.scans:
             ox, oy, oa = s.odom_pose
             e = loc.update(ox, oy, oa, ranges, las.angle_min, las.angle_increment, las.range_min, las.range_max,
                            las.x, las.y, 0.0, stamp)
             if e.valid:  # a rejected scan is not published by the nodelet either
                 nav.set_laser(_core.laser_input(e))
+                last_laser = stamp
+                if rec is not None:
+                    rec["statuses"][stamp] = _status_record(e, stamp)
         if t + 1e-9 >= next_ctrl:
             next_ctrl += ctrl_dt
             nav.set_yaw_rate(s.odom_twist[1])
@@ -172,6 +206,10 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             rows.append((t, *s.gt_pose, o.v, o.w, o.yaw_vision, o.yaw_laser, o.yaw_fused, o.weight_vision,
                          o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
                          float(o.laser_gated), float(o.leg)))
+            if rec is not None:
+                rec["steps"].append(SimpleNamespace(now=t, dt=ctrl_dt, yaw_rate=s.odom_twist[1], vision_stamp=last_vision,
+                                                    laser_stamp=last_laser, yaw_fused=o.yaw_fused, cmd_v=o.v,
+                                                    cmd_w=o.w, valid=o.fused_valid))
             if progress is not None:
                 progress(o.along)
     a = np.array(rows, dtype=float)
@@ -193,7 +231,7 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
         lat[on] = metrics.lateral_deviation(xy[on], ln)
         ang[on] = metrics.angular_deviation(a[on, 3], ln)
         along[on] = metrics.along_line(xy[on], ln)
-        sel |= on & (along >= 1.0) & (along <= metrics.line_length(ln) - nav.params.aisle_end_zone)
+        sel |= on & metrics.table1_selection(along, metrics.line_length(ln), nav.params.aisle_end_zone)
     m = {"rmse_m": metrics.rmse(lat[sel]), "mae_m": metrics.mae(lat[sel]), "mdev_m": metrics.mdev(lat[sel]),
          "ang_rmse_rad": metrics.rmse(ang[sel]), "samples": int(sel.sum()), "duration_s": float(a[-1, 0]),
          "stopped_fraction": float(np.mean(np.abs(a[sel, 4]) < 0.02)) if sel.any() else float("nan"),
@@ -204,4 +242,4 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     end_len = metrics.line_length(np.array([route[-1].start, route[-1].end], dtype=float))
     m["end_short_m"] = float(end_len - along[last[-1]]) if len(last) else float("nan")
     finished = bool(nav.done) and np.isfinite(m["end_short_m"]) and m["end_short_m"] <= END_TOLERANCE
-    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, finished, bool(nav.done))
+    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, finished, bool(nav.done), rec)

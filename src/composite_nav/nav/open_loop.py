@@ -39,6 +39,7 @@ from composite_nav.tools.metrics import wrap_angle
 
 SCENARIOS = ("nominal", "strong_light", "waterlogged", "mixed_house")
 LOOKAHEAD = 1.5
+NAV = _core.NavigationParams()  # default reliability models
 VARIANTS = ("improved", "paper")
 
 
@@ -165,8 +166,11 @@ def run_scenario(name: str, seed: int = 0, duration: Optional[float] = None, len
                 lacc.state.append(int(e.state))
                 lacc.yaw_err.append(wrap_angle(est.yaw - tru.yaw))
                 lacc.ct_err.append(est.cross_track - tru.cross_track)
-                lacc.rel.append(e.reliability)
-                lacc.rel_paper.append(_core.laser_reliability(e.ellipse_major, e.ellipse_minor, lp.r_min, lp.r_max))
+                # The navigator's own reliability models, on the leg's path.
+                li, path = _core.laser_input(e), _core.PathSegment()
+                path.x0, path.y0, path.x1, path.y1 = p
+                lacc.rel.append(_core.laser_reliability_improved(li, path, NAV)[0])
+                lacc.rel_paper.append(_core.laser_reliability_paper(li, NAV))
         prev, t_prev = gt, s.t
 
     out: Dict[str, float] = {"scenario": name, "seed": seed, "sim_time_s": t_prev, "wall_s": time.time() - t0}
