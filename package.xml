@@ -30,6 +30,8 @@
   <depend>tf2</depend>
   <depend>tf2_ros</depend>
   <depend>tf2_geometry_msgs</depend>
+  <depend>nav_core</depend>
+  <depend>costmap_2d</depend>
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>mrpt2</depend>

@@ -36,6 +36,9 @@ uint8 phase
 int32 leg                       # index of the leg being driven (expanded route)
 float64 along                   # m along the leg
 float64 lateral_laser           # laser pose's signed distance from the leg's path (+ left), m; NaN if none
+bool on_aisle                   # the leg is an aisle (the fused line below is the aisle's navigation line)
+float64 remaining               # m left on the leg's path
+float64 heading_error           # robot heading relative to the path direction from the fused yaw and lateral, rad
 float64 now                     # the step's time as the core saw it, s (the header stamp, unrounded)
 float64 dt                      # s since the previous step
 float64 yaw_rate                # odometry yaw rate used for the prediction, rad/s

@@ -81,6 +81,11 @@ struct NavOutput {
   double along = 0;      ///< m along the current leg (from the laser pose)
   double yaw_vision = 0, yaw_laser = 0, yaw_fused = 0, lateral_fused = 0;
   double lateral_laser = NAN;  ///< m, the laser pose's signed distance from the current path (+ left); NaN without a laser sample
+  /// rad, the robot's heading relative to the path's direction implied by the fused yaw and
+  /// lateral offset (yaw_fused + atan2(-lateral_fused, lookahead)); 0 when not fused_valid.
+  double heading_error = 0;
+  bool on_aisle = false;     ///< the current leg is an aisle (not a transit, not done)
+  double remaining = 0;      ///< m left on the current leg's path (from the progress estimate)
   double weight_vision = 0, weight_laser = 0;
   double share_vision = 0;  ///< share of the vision in the fused yaw (reliability x precision), [0,1]
   bool vision_fresh = false, laser_fresh = false, vision_gated = false, laser_gated = false;
@@ -142,6 +147,20 @@ void lineFollowTarget(double yaw, double v_cruise, const NavigationParams& p, do
  */
 void correctCommand(double v_in, double w_in, double fused_yaw, bool fused_valid, const NavigationParams& p,
                     double* v_out, double* w_out);
+
+/** A pose in the robot's frame (base_link): m, m, rad. */
+struct PlanPose {
+  double x = 0, y = 0, yaw = 0;
+};
+
+/**
+ * The fused navigation line as a local plan in base_link: the straight line on which the
+ * robot stands `lateral` m to the left (+) with its heading `heading_error` rad left of the
+ * line's direction, sampled every `spacing` m from the robot's projection onto it for
+ * `length` m (the last point exactly at `length`). Each pose points along the line.
+ * Throws std::invalid_argument for a non-finite input, spacing <= 0 or length < 0.
+ */
+std::vector<PlanPose> fusedLinePlan(double heading_error, double lateral, double length, double spacing);
 
 /**
  * The paper's laser reliability (eq. 11-12, sign fixed): from the size of the pose's xy

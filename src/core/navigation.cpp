@@ -67,6 +67,24 @@ double laserReliabilityImproved(const LaserInput& l, const PathSegment& path, co
   return r_ct * r_match;
 }
 
+std::vector<PlanPose> fusedLinePlan(double heading_error, double lateral, double length, double spacing) {
+  if (!std::isfinite(heading_error) || !std::isfinite(lateral) || !std::isfinite(length) || !std::isfinite(spacing))
+    throw std::invalid_argument("fusedLinePlan: non-finite input");
+  if (!(spacing > 0) || length < 0) throw std::invalid_argument("fusedLinePlan: need spacing > 0 and length >= 0");
+  // Line frame: the line is the x axis, the robot stands at (0, lateral) with heading
+  // heading_error. base_link = rotation by -heading_error of (point - robot).
+  const double c = std::cos(heading_error), s = std::sin(heading_error);
+  const int n = static_cast<int>(std::ceil(length / spacing - 1e-9));
+  std::vector<PlanPose> plan;
+  plan.reserve(n + 1);
+  for (int i = 0; i <= n; ++i) {
+    const double along = std::min(i * spacing, length);
+    const double dx = along, dy = -lateral;
+    plan.push_back(PlanPose{c * dx + s * dy, -s * dx + c * dy, wrapAngle(-heading_error)});
+  }
+  return plan;
+}
+
 bool leadsInto(const PathSegment& path, const PathSegment& next) {
   const double dir = std::atan2(path.y1 - path.y0, path.x1 - path.x0);
   const double ndir = std::atan2(next.y1 - next.y0, next.x1 - next.x0);
@@ -329,6 +347,7 @@ NavOutput Navigator::step(double now, double dt) {
   LegView lv{&leg, legPath(leg, P.nav_fraction), 0.0};
   lv.length = std::hypot(lv.path.x1 - lv.path.x0, lv.path.y1 - lv.path.y0);
 
+  out.on_aisle = leg.kind == RouteLeg::Kind::Aisle;
   // 1. The laser sample and the progress along the leg.
   double laser_along = 0;
   bool outside = false;
@@ -337,6 +356,7 @@ NavOutput Navigator::step(double now, double dt) {
   out.laser_outside_aisle = outside;
   updateProgress(ls, laser_along, laser_usable, dt);
   out.along = last_along_;
+  out.remaining = std::max(0.0, lv.length - last_along_);
   out.yaw_laser = ls.yaw;
   if (ls.valid) out.lateral_laser = ls.lateral;
 
@@ -383,6 +403,7 @@ NavOutput Navigator::step(double now, double dt) {
   out.yaw_fused = f.yaw;
   out.lateral_fused = f.lateral;
   out.dominant = f.dominant;
+  if (f.valid) out.heading_error = wrapAngle(f.yaw + std::atan2(-f.lateral, P.lookahead));
 
   // 5. The control law.
   return control(f, lv, dt, out);

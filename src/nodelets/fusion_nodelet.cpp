@@ -352,6 +352,9 @@ class FusionNodelet : public nodelet::Nodelet {
     st->leg = out.leg;
     st->along = out.along;
     st->lateral_laser = out.lateral_laser;
+    st->on_aisle = out.on_aisle;
+    st->remaining = out.remaining;
+    st->heading_error = out.heading_error;
     st->now = now;
     st->dt = dt;
     st->yaw_rate = yaw_rate_used;

@@ -1,26 +1,45 @@
 // nav_core::BaseLocalPlanner plugin composite_nav/CompositeLocalPlanner: loads an inner
-// local planner through pluginlib (~inner_planner, e.g. teb_local_planner/TebLocalPlannerROS),
-// forwards initialize/setPlan/isGoalReached, and corrects the inner command with the latest
-// fused yaw from composite_nav/FusionState (fused_yaw_corrector.h holds the logic).
-// Built only when nav_core is found; CI compiles it against test/nav_core_double.
+// local planner through pluginlib (~inner_planner, e.g. teb_local_planner/TebLocalPlannerROS)
+// and, from the latest composite_nav/FusionState, either hands it a local plan along the fused
+// navigation line within aisles (~mode: plan, default; plan_feeder.h) or corrects its command
+// with the fused yaw (~mode: correct; fused_yaw_corrector.h). Dwelling at a monitoring point
+// is a zero command in both modes.
+// Built when nav_core is found; without it, compiled against test/nav_core_double.
 #include <composite_nav/FusionState.h>
+#include <costmap_2d/costmap_2d_ros.h>
+#include <geometry_msgs/TransformStamped.h>
 #include <nav_core/base_local_planner.h>
 #include <pluginlib/class_list_macros.hpp>
 #include <pluginlib/class_loader.hpp>
 #include <ros/ros.h>
+#include <tf2/exceptions.h>
+#include <tf2_ros/buffer.h>
 
+#include <cmath>
 #include <memory>
 #include <string>
 
 #include "fused_yaw_corrector.h"
+#include "plan_feeder.h"
 
 namespace composite_nav {
+
+namespace {
+geometry_msgs::Quaternion yawQuat(double yaw) {
+  geometry_msgs::Quaternion q;
+  q.z = std::sin(0.5 * yaw);
+  q.w = std::cos(0.5 * yaw);
+  return q;
+}
+}  // namespace
 
 class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
  public:
   CompositeLocalPlanner() : loader_("nav_core", "nav_core::BaseLocalPlanner") {}
   ~CompositeLocalPlanner() override {
     fusion_sub_.shutdown();
+    feeder_.reset();
+    corrected_.reset();
     inner_.reset();  // before loader_ unloads the library
   }
 
@@ -33,16 +52,22 @@ class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
     std::string inner_name;
     if (!pnh.getParam("inner_planner", inner_name) || inner_name.empty())
       throw std::invalid_argument("CompositeLocalPlanner: set ~" + name + "/inner_planner (e.g. teb_local_planner/TebLocalPlannerROS)");
+    std::string mode = "plan";
+    pnh.param<std::string>("mode", mode, mode);
+    if (mode != "plan" && mode != "correct")
+      throw std::invalid_argument("CompositeLocalPlanner: ~" + name + "/mode must be plan or correct, got '" + mode + "'");
+    PlanFeederParams fp;
+    pnh.param("fusion_timeout", fp.timeout, fp.timeout);
+    pnh.param("plan_spacing", fp.spacing, fp.spacing);
+    pnh.param("plan_max_length", fp.max_length, fp.max_length);
+    fp.validate();  // throws naming the bad parameter
     NavigationParams p;
     pnh.param("steer_gain", p.steer_gain, p.steer_gain);
     pnh.param("lookahead", p.lookahead, p.lookahead);
     pnh.param("max_vel_theta", p.max_vel_theta, p.max_vel_theta);
-    double timeout = 0.5;
-    pnh.param("fusion_timeout", timeout, timeout);
-    corrector_.setParams(p, timeout);  // throws naming a bad parameter
+    corrector_.setParams(p, fp.timeout);
 
-    // The inner planner reads its parameters from its own namespace (~<name>/<inner short name>),
-    // as move_base would give it.
+    // The inner planner reads its parameters from its own namespace (~<name>/<inner short name>).
     const std::string inner_ns = name + "/" + loader_.getName(inner_name);
     try {
       inner_ = loader_.createInstance(inner_name);
@@ -50,42 +75,116 @@ class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
       throw std::runtime_error("CompositeLocalPlanner: cannot load inner planner " + inner_name + ": " + e.what());
     }
     inner_->initialize(inner_ns, tf, costmap_ros);
-    planner_ = std::make_unique<CorrectedPlanner<nav_core::BaseLocalPlanner>>(inner_.get(), &corrector_);
+    tf_ = tf;
+    global_frame_ = costmap_ros->getGlobalFrameID();
+    base_frame_ = costmap_ros->getBaseFrameID();
+    correct_mode_ = mode == "correct";
+    if (correct_mode_) {
+      corrected_ = std::make_unique<CorrectedPlanner<nav_core::BaseLocalPlanner>>(inner_.get(), &corrector_);
+    } else {
+      feeder_ = std::make_unique<PlanFeeder<nav_core::BaseLocalPlanner>>(
+          inner_.get(), &fusion_, fp,
+          [this](const std::vector<PlanPose>& plan, double stamp, std::vector<geometry_msgs::PoseStamped>* out) {
+            return toGlobal(plan, stamp, out);
+          });
+    }
 
     std::string topic;
     pnh.param<std::string>("fusion_topic", topic, "/composite_nav/fusion");
     fusion_sub_ = pnh.subscribe<FusionState>(topic, 5, [this](const FusionState::ConstPtr& m) {
-      corrector_.update(m->yaw_fused, m->valid, m->header.stamp.toSec());
+      FusionSnapshot s;
+      s.stamp = m->header.stamp.toSec();
+      s.valid = m->valid;
+      s.phase = m->phase <= FusionState::PHASE_DONE ? static_cast<NavPhase>(m->phase) : NavPhase::Idle;
+      s.on_aisle = m->on_aisle;
+      s.lateral = m->lateral_fused;
+      s.heading_error = m->heading_error;
+      s.remaining = m->remaining;
+      fusion_.update(s);
+      corrector_.update(m->yaw_fused, m->valid, s.stamp);
     });
-    ROS_INFO("CompositeLocalPlanner %s: inner %s, fused yaw from %s", name.c_str(), inner_name.c_str(), topic.c_str());
+    ROS_INFO("CompositeLocalPlanner %s: inner %s, mode %s, fusion from %s, plans in %s", name.c_str(),
+             inner_name.c_str(), mode.c_str(), topic.c_str(), global_frame_.c_str());
     initialized_ = true;
   }
 
   bool setPlan(const std::vector<geometry_msgs::PoseStamped>& plan) override {
-    return initialized_ && inner_->setPlan(plan);
+    if (!initialized_) return false;
+    return correct_mode_ ? inner_->setPlan(plan) : feeder_->setPlan(plan);
   }
 
-  bool isGoalReached() override { return initialized_ && inner_->isGoalReached(); }
+  bool isGoalReached() override {
+    if (!initialized_) return false;
+    if (correct_mode_) return fusion_.get().phase != NavPhase::Dwelling && inner_->isGoalReached();
+    return feeder_->isGoalReached();
+  }
 
   bool computeVelocityCommands(geometry_msgs::Twist& cmd_vel) override {
     if (!initialized_) {
       ROS_ERROR_THROTTLE(5, "CompositeLocalPlanner: not initialized");
       return false;
     }
-    bool corrected = false;
-    const bool ok = planner_->computeVelocityCommands(cmd_vel, ros::Time::now().toSec(), &corrected);
-    if (ok && !corrected)
-      ROS_WARN_THROTTLE(10, "CompositeLocalPlanner: no fresh valid fused yaw, passing the inner command through");
+    const double now = ros::Time::now().toSec();
+    if (correct_mode_) {
+      const FusionSnapshot s = fusion_.get();
+      if (s.have && std::abs(now - s.stamp) <= 0.5 && s.phase == NavPhase::Dwelling) {
+        cmd_vel = geometry_msgs::Twist();  // a stop is a stop
+        return true;
+      }
+      bool corrected = false;
+      const bool ok = corrected_->computeVelocityCommands(cmd_vel, now, &corrected);
+      if (ok && !corrected)
+        ROS_WARN_THROTTLE(10, "CompositeLocalPlanner: no fresh valid fused yaw, passing the inner command through");
+      return ok;
+    }
+    const bool ok = feeder_->computeVelocityCommands(cmd_vel, now);
+    const CycleDecision& d = feeder_->lastDecision();
+    if (d.kind != last_kind_) {
+      ROS_INFO("CompositeLocalPlanner: %s", d.why.c_str());
+      last_kind_ = d.kind;
+    }
     return ok;
   }
 
  private:
+  // The fused line (base_link at the fusion stamp) in the inner planner's frame: one tf
+  // lookup at that stamp, so the plan is where the robot was when the fusion measured it.
+  bool toGlobal(const std::vector<PlanPose>& plan, double stamp, std::vector<geometry_msgs::PoseStamped>* out) {
+    geometry_msgs::TransformStamped t;
+    try {
+      t = tf_->lookupTransform(global_frame_, base_frame_, ros::Time(stamp), ros::Duration(0.05));
+    } catch (const tf2::TransformException& e) {
+      ROS_WARN_THROTTLE(5, "CompositeLocalPlanner: no tf %s -> %s at the fusion stamp: %s", global_frame_.c_str(),
+                        base_frame_.c_str(), e.what());
+      return false;
+    }
+    const auto& q = t.transform.rotation;
+    const double yaw = std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+    const double c = std::cos(yaw), s = std::sin(yaw);
+    out->clear();
+    for (const PlanPose& p : plan) {
+      geometry_msgs::PoseStamped ps;
+      ps.header.frame_id = global_frame_;
+      ps.header.stamp = t.header.stamp;
+      ps.pose.position.x = t.transform.translation.x + c * p.x - s * p.y;
+      ps.pose.position.y = t.transform.translation.y + s * p.x + c * p.y;
+      ps.pose.orientation = yawQuat(yaw + p.yaw);
+      out->push_back(ps);
+    }
+    return true;
+  }
+
   pluginlib::ClassLoader<nav_core::BaseLocalPlanner> loader_;
   boost::shared_ptr<nav_core::BaseLocalPlanner> inner_;
   FusedYawCorrector corrector_;
-  std::unique_ptr<CorrectedPlanner<nav_core::BaseLocalPlanner>> planner_;
+  FusionLatest fusion_;
+  std::unique_ptr<CorrectedPlanner<nav_core::BaseLocalPlanner>> corrected_;
+  std::unique_ptr<PlanFeeder<nav_core::BaseLocalPlanner>> feeder_;
   ros::Subscriber fusion_sub_;
-  bool initialized_ = false;
+  tf2_ros::Buffer* tf_ = nullptr;
+  std::string global_frame_, base_frame_;
+  bool correct_mode_ = false, initialized_ = false;
+  CycleDecision::Kind last_kind_ = CycleDecision::Kind::GlobalPlan;
 };
 
 }  // namespace composite_nav

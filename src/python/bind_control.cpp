@@ -113,6 +113,9 @@ void bindControl(py::module_& m) {
       .def_readonly("yaw_fused", &NavOutput::yaw_fused)
       .def_readonly("lateral_fused", &NavOutput::lateral_fused)
       .def_readonly("lateral_laser", &NavOutput::lateral_laser)
+      .def_readonly("heading_error", &NavOutput::heading_error)
+      .def_readonly("on_aisle", &NavOutput::on_aisle)
+      .def_readonly("remaining", &NavOutput::remaining)
       .def_readonly("weight_vision", &NavOutput::weight_vision)
       .def_readonly("weight_laser", &NavOutput::weight_laser)
       .def_readonly("vision_fresh", &NavOutput::vision_fresh)
@@ -138,6 +141,9 @@ void bindControl(py::module_& m) {
       .def("step", &Navigator::step, py::arg("now"), py::arg("dt"))
       .def_property_readonly("leg", &Navigator::leg)
       .def_property_readonly("done", &Navigator::done);
+  py::class_<PlanPose>(m, "PlanPose").def_readonly("x", &PlanPose::x).def_readonly("y", &PlanPose::y).def_readonly("yaw", &PlanPose::yaw);
+  m.def("fused_line_plan", &fusedLinePlan, py::arg("heading_error"), py::arg("lateral"), py::arg("length"),
+        py::arg("spacing"));
   m.def("correct_command", [](double v, double w, double yaw, bool valid, const NavigationParams& p) {
     double vo, wo;
     correctCommand(v, w, yaw, valid, p, &vo, &wo);

@@ -693,3 +693,41 @@ TEST(Navigation, RejectsBadParamsAndRoutes) {
   zero.x1 = 0;
   EXPECT_THROW(Navigator(NavigationParams{}, {zero}), std::invalid_argument);
 }
+
+TEST(FusedLinePlan, TheLineInTheRobotFrameByConstruction) {
+  // Robot 0.1 m left of the line, heading 0.2 rad left of it: the line's direction in
+  // base_link is -0.2 rad, and the robot's projection onto the line lies 0.1 m to its right
+  // in the line's frame.
+  const auto plan = fusedLinePlan(0.2, 0.1, 1.0, 0.25);
+  ASSERT_EQ(plan.size(), 5u);
+  for (size_t i = 0; i < plan.size(); ++i) {
+    const double s = 0.25 * i;
+    // line point (s, 0) seen from the robot at (0, 0.1) heading 0.2
+    const double dx = s, dy = -0.1;
+    EXPECT_NEAR(plan[i].x, std::cos(0.2) * dx + std::sin(0.2) * dy, 1e-12);
+    EXPECT_NEAR(plan[i].y, -std::sin(0.2) * dx + std::cos(0.2) * dy, 1e-12);
+    EXPECT_NEAR(plan[i].yaw, -0.2, 1e-12);
+  }
+  // Last point exactly at the length, even when it is no multiple of the spacing.
+  const auto p2 = fusedLinePlan(0.0, 0.0, 1.05, 0.25);
+  ASSERT_EQ(p2.size(), 6u);
+  EXPECT_NEAR(p2.back().x, 1.05, 1e-12);
+  EXPECT_THROW(fusedLinePlan(NAN, 0, 1, 0.1), std::invalid_argument);
+  EXPECT_THROW(fusedLinePlan(0, 0, 1, 0), std::invalid_argument);
+}
+
+TEST(Navigation, HeadingErrorAndRemainingAreReported) {
+  NavigationParams p;
+  Navigator nav(p, {aisle(20)});
+  Robot r;
+  r.x = 2.0;
+  r.y = 0.2 + 0.05;  // 5 cm left of the left line (y = 0.2 for a 1.2 m aisle)
+  r.yaw = 0.1;
+  nav.setLaser(laserAt(r.x, r.y, r.yaw, 1.0));
+  nav.setVision(exactVision(r, aisle(20), p, 1.0));
+  const NavOutput o = nav.step(1.0, 0.05);
+  ASSERT_TRUE(o.fused_valid) << o.reason;
+  EXPECT_TRUE(o.on_aisle);
+  EXPECT_NEAR(o.remaining, 20.0 - o.along, 1e-9);
+  EXPECT_NEAR(o.heading_error, 0.1, 0.02);  // the fused yaw and lateral imply the true heading
+}

@@ -27,7 +27,10 @@ def test_node_imports_with_debian_python():
             "m = importlib.util.module_from_spec(s); s.loader.exec_module(m); import rospy; "
             "from composite_nav.sim import Simulator, load_scenario; "
             "print(len(m.static_tf_list(Simulator(load_scenario('nominal'), render=False))))" % NODE)
-    env = dict(os.environ, PYTHONPATH=os.path.join(ROOT, "src"))
+    # The devel space first (the package with its bindings: the simulator reads routes through
+    # the core's parser), the sources as a fallback, as scripts/sim_node.py itself does.
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in (os.environ.get("PYTHONPATH", ""),
+                                                                 os.path.join(ROOT, "src")) if p))
     r = subprocess.run(["/usr/bin/python3", "-c", code], env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip() == "3"
@@ -38,7 +41,7 @@ def test_node_live(tmp_path):
         pytest.skip("roscore not installed")
     from test_sim_rosutil import roscore
     with roscore(tmp_path) as env:
-        env["PYTHONPATH"] = os.path.join(ROOT, "src")
+        env["PYTHONPATH"] = os.pathsep.join(p for p in (os.environ.get("PYTHONPATH", ""), os.path.join(ROOT, "src")) if p)
         node = subprocess.Popen(["/usr/bin/python3", NODE, "_scenario:=nominal", "_seed:=0", "_realtime_factor:=2.0"],
                                 env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         pub = subprocess.Popen(["/usr/bin/rostopic", "pub", "-r", "20", "/cmd_vel", "geometry_msgs/Twist",
