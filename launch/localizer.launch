@@ -1,4 +1,4 @@
-<!-- Localizer nodelet (issue 4): /scan + tf odom->base_link + a map -> amcl_pose, map->odom,
+<!-- Localizer nodelet: /scan + tf odom->base_link + a map -> amcl_pose, map->odom,
      particlecloud, composite_nav/LocalizerStatus, diagnostics; service global_localization.
      roslaunch composite_nav localizer.launch initial_pose_x:=3.0 initial_pose_y:=5.533 initial_pose_a:=0.0
      map_server is not in Debian: the nodelet loads ~map_file itself and republishes it (latched) on map.

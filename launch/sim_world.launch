@@ -1,5 +1,5 @@
 <launch>
-  <!-- composite_nav poultry-house simulator (issue 3): publishes /clock, /tf, /tf_static,
+  <!-- composite_nav poultry-house simulator: publishes /clock, /tf, /tf_static,
        /scan, /camera/color/*, /odom, /ground_truth/odom; listens on /cmd_vel. -->
   <arg name="scenario" default="nominal"/>
   <arg name="seed" default="0"/>

@@ -2,7 +2,7 @@
  * @file laser_yaw.h
  * @brief Laser half of the method as free functions: eq. 5 heading error towards a
  *        look-ahead point on the straight inspection path, the signed cross-track
- *        distance, and eq. 11-12 reliability (sign fixed, PAPER_NOTES.md).
+ *        distance, and eq. 11-12 reliability (sign fixed: it falls as the ellipse grows).
  *
  * ROS-free, no state. Poses in `map` (m, rad); signs per doc/CONVENTIONS.md: yaw =
  * robot heading minus the direction to the target (positive: the robot points left of

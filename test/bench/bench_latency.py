@@ -40,7 +40,7 @@ wall-clock times, read from the manager's stdout, give the split:
   timed_*_median_ms           pass 2's end-to-end medians: what the logging itself costs
 --no-manager-timing skips pass 2 (those columns = nan).
 
---source nodelet (session 6): the inputs come from composite_nav/LatencyProbe
+--source nodelet: the inputs come from composite_nav/LatencyProbe
 (test/bench/latency_probe_nodelet.cpp), a nodelet in the same manager that publishes the
 same synthetic frames, localizer_status and odom as shared pointers and receives aisle_observation
 and cmd_vel the same way, all timed with the wall clock in the manager. No rospy, no

@@ -1,5 +1,5 @@
 // Fusion (eq. 13) and reliability normalisation, against the paper's worked examples
-// (PAPER_NOTES.md) and hand-computed cases.
+// and hand-computed cases.
 #include <gtest/gtest.h>
 
 #include <cmath>

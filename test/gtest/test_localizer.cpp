@@ -139,7 +139,7 @@ TEST(Reliability, SignFixedEq12) {
   EXPECT_DOUBLE_EQ(laserReliability(0.0, 0.0, 0.05, 0.25), 1.0);
   EXPECT_DOUBLE_EQ(laserReliability(0.3, 0.4, 0.05, 0.25), 0.0);  // e = 0.5
   EXPECT_NEAR(laserReliability(0.12, 0.09, 0.05, 0.25), (0.25 - 0.15) / 0.2, 1e-12);  // e = 0.15
-  // Falls as the ellipse grows (the sign PAPER_NOTES.md fixes).
+  // Falls as the ellipse grows (the paper prints the opposite sign).
   EXPECT_GT(laserReliability(0.06, 0.03, 0.05, 0.25), laserReliability(0.12, 0.06, 0.05, 0.25));
   // Match factor: (0.5 - 0.3) / (0.7 - 0.3) = 0.5.
   EXPECT_NEAR(laserReliability(0.0, 0.0, 0.05, 0.25, 0.5, 0.3, 0.7), 0.5, 1e-12);
