@@ -33,6 +33,12 @@ catkin_python_setup()
 add_message_files(FILES AisleObservation.msg LocalizerStatus.msg FusionState.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/Vision.cfg cfg/Localizer.cfg cfg/Fusion.cfg)
+# The .cfg files read the parameter tables (cfg/param_table.py): a changed table regenerates them.
+file(GLOB CN_PARAM_TABLES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/include/composite_nav/params/*.def)
+foreach(cfg Vision Localizer Fusion)
+  add_custom_command(OUTPUT ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_INCLUDE_DESTINATION}/${cfg}Config.h APPEND
+    DEPENDS ${CN_PARAM_TABLES} ${PROJECT_SOURCE_DIR}/cfg/param_table.py)
+endforeach()
 
 catkin_package(
   INCLUDE_DIRS include
@@ -153,6 +159,17 @@ if(CATKIN_ENABLE_TESTING)
   add_dependencies(test_plugin_adapter ${PROJECT_NAME}_generate_messages_cpp)
 
   file(GLOB CN_ROSTESTS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/rostest/*.test)
+  # The navigation-stack tier: move_base + TEB + the plugin, where they are installed.
+  find_package(move_base QUIET)
+  find_package(teb_local_planner QUIET)
+  if(nav_core_FOUND AND move_base_FOUND AND teb_local_planner_FOUND)
+    file(GLOB CN_NAV_ROSTESTS CONFIGURE_DEPENDS RELATIVE ${PROJECT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/test/rostest_navstack/*.test)
+    foreach(t ${CN_NAV_ROSTESTS})
+      add_rostest(${t} DEPENDENCIES composite_nav_nodelets composite_nav_local_planner)
+    endforeach()
+  else()
+    message(STATUS "move_base / teb_local_planner not found: the navigation-stack rostests are not built")
+  endif()
   foreach(t ${CN_ROSTESTS})
     add_rostest(${t} DEPENDENCIES composite_nav_nodelets _core)
   endforeach()

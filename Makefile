@@ -15,9 +15,14 @@ JOBS ?= 2
 setup:
 	@bash scripts/setup.sh
 
+# The ROS navigation stack + TEB (not in Debian), if built there (README, "Inside move_base"):
+# an underlay for the nav_core plugin and the navigation-stack test tier.
+NAVSTACK ?= /opt/navstack
+
 $(BUILD)/Makefile: CMakeLists.txt package.xml
 	@mkdir -p $(BUILD)
-	@cd $(BUILD) && cmake $(ROOT) -DCMAKE_BUILD_TYPE=Release -DCATKIN_DEVEL_PREFIX=$(BUILD)/devel \
+	@if [ -f $(NAVSTACK)/setup.bash ]; then echo "[build] navigation stack underlay: $(NAVSTACK)"; set +u; . $(NAVSTACK)/setup.bash; fi; \
+	cd $(BUILD) && cmake $(ROOT) -DCMAKE_BUILD_TYPE=Release -DCATKIN_DEVEL_PREFIX=$(BUILD)/devel \
 	  -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 \
 	  -DCATKIN_ENABLE_TESTING=ON >$(BUILD)/cmake.log 2>&1 || (cat $(BUILD)/cmake.log; exit 1)
 

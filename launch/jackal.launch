@@ -10,6 +10,7 @@
   <arg name="camera_info" default="/camera/color/camera_info" doc="K, D and distortion_model of that image"/>
   <arg name="scan" default="/scan" doc="LMS111"/>
   <arg name="odom" default="/jackal_velocity_controller/odom"/>
+  <arg name="amcl_pose" default="/amcl_pose" doc="the localizer's pose, on amcl's topic (it drops in for amcl)"/>
   <arg name="map_file" doc="map_server YAML of the house (origin at the south-west floor corner)"/>
   <arg name="route_file" doc="route YAML (format: doc/ROUTES.md)"/>
   <arg name="mode" default="0" doc="0 fusion, 1 vision_only, 2 laser_only"/>
@@ -59,7 +60,7 @@
   <node pkg="nodelet" type="nodelet" name="localizer" args="load composite_nav/LocalizerNodelet $(arg manager)" output="screen">
     <remap from="scan" to="$(arg scan)"/>
     <remap from="odom" to="$(arg odom)"/>
-    <remap from="amcl_pose" to="/composite_nav/amcl_pose"/>
+    <remap from="amcl_pose" to="$(arg amcl_pose)"/>
     <remap from="localizer_status" to="/composite_nav/localizer_status"/>
     <param name="map_file" value="$(arg map_file)"/>
     <param if="$(eval initial_pose_x != '')" name="initial_pose_x" value="$(arg initial_pose_x)"/>

@@ -33,6 +33,15 @@ ROSTEST_EXPECT=()
 for t in "$ROOT"/test/rostest/*.test; do
   ROSTEST_EXPECT+=(--expect "rostest-test_rostest_$(basename "$t" .test).xml")
 done
+# The navigation-stack tier exists where the build found move_base + TEB (the plugin is built).
+if [ -f "$BUILD/devel/lib/libcomposite_nav_local_planner.so" ] && grep -q "rostest_navstack" "$BUILD/Makefile" 2>/dev/null; then
+  echo "[test] navigation-stack tier: on (move_base + TEB found)"
+  for t in "$ROOT"/test/rostest_navstack/*.test; do
+    ROSTEST_EXPECT+=(--expect "rostest-test_rostest_navstack_$(basename "$t" .test).xml")
+  done
+else
+  echo "[test] navigation-stack tier: off (no move_base/TEB underlay; see README)"
+fi
 
 /usr/bin/python3 "$ROOT/scripts/test_summary.py" "$RESULTS" "${ROSTEST_EXPECT[@]}" \
   --expect gtest-test_vision --expect gtest-test_fusion --expect gtest-test_navigation \

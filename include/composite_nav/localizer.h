@@ -51,57 +51,31 @@ enum class LocalizerState : uint8_t { Uninitialized = 0, Initializing = 1, Track
 const char* toString(LocalizerState s);
 
 /**
- * Tunables. Defaults here mirror cfg/Localizer.cfg (the source of truth at run time).
- * Fields marked [reinit] change the particle set's structure: setParams() re-initialises
- * the filter at the current estimate (Gaussian with the current covariance) when any of
- * them changes while initialised. All others take effect on the next update.
+ * Tunables. Members, defaults and ranges come from the table
+ * include/composite_nav/params/localizer.def, which also generates cfg/Localizer.cfg, the
+ * localizer nodelet's config mapping and the Python binding (doc/PARAMETERS.md).
+ * max_particles and kld_adaptive change the particle set's structure: setParams()
+ * re-initialises the filter at the current estimate (Gaussian with the current covariance)
+ * when either changes while initialised. All others take effect on the next update.
+ * seed != 0: init*() reseed the instance's generator; 0: nondeterministic (std::random_device).
  */
 struct LocalizerParams {
-  // Particles and KLD sampling (amcl names).
-  int min_particles = 100;     ///< KLD lower bound
-  int max_particles = 5000;    ///< KLD upper bound; initial/global count [reinit]
-  bool kld_adaptive = true;    ///< false: exactly max_particles particles [reinit]
-  double kld_err = 0.01;       ///< KLD epsilon (amcl kld_err)
-  double kld_z = 0.99;         ///< upper standard normal quantile (amcl kld_z); MRPT delta = 1 - Phi(z)
-  double kld_bin_xy = 0.5;     ///< KLD histogram bin, m (amcl hard-codes 0.5)
-  double kld_bin_yaw = 0.1745; ///< KLD histogram bin, rad (amcl hard-codes 10 deg)
-  // Update policy.
-  double update_min_d = 0.1;   ///< m of odometry translation before a filter update
-  double update_min_a = 0.1;   ///< rad of odometry rotation before a filter update
-  int resample_interval = 1;   ///< fixed-size mode: consider resampling every N updates
-  double resample_ess = 0.5;   ///< fixed-size mode: resample when ESS/N < this (MRPT BETA)
-  // Recovery (amcl; 0 disables). Requires 0 <= slow < fast when enabled.
-  double recovery_alpha_slow = 0.001;
-  double recovery_alpha_fast = 0.1;
-  double recovery_threshold = 0.1;  ///< inject only when 1 - w_fast/w_slow exceeds this (noise dead band)
-  // Laser likelihood field (amcl names).
-  int laser_max_beams = 60;            ///< beams used per update, evenly spaced (>= 2)
-  double laser_z_hit = 0.95;
-  double laser_z_rand = 0.05;
-  double laser_sigma_hit = 0.2;        ///< m
-  double laser_likelihood_max_dist = 2.0;  ///< m, distance clamp of the field
-  double likelihood_power = 1.0;       ///< exponent on the scan likelihood while Tracking
-  double init_likelihood_power = 0.1;  ///< while Initializing / Lost: tempered, keeps hypotheses alive
-  // Odometry noise, amcl "diff" model: std of each term = sqrt(alpha) * |motion|.
-  double odom_alpha1 = 0.2;  ///< rotation noise from rotation
-  double odom_alpha2 = 0.2;  ///< rotation noise from translation
-  double odom_alpha3 = 0.2;  ///< translation noise from translation
-  double odom_alpha4 = 0.2;  ///< translation noise from rotation
-  // Match score and state machine.
-  double match_dist = 0.10;             ///< m: a beam "agrees" if its end point is this close to an obstacle
-  double converged_xy_std = 0.25;       ///< m, ellipse major semi-axis below which the filter has converged
-  double converged_yaw_std = 0.15;      ///< rad
-  double converged_match = 0.7;         ///< match score needed to enter Tracking
-  int converged_updates = 3;            ///< consecutive converged filter updates (with motion) to enter Tracking
-  double lost_match = 0.3;              ///< match score below which an update counts as bad
-  int lost_updates = 5;                 ///< consecutive bad updates (or a major axis > lost_xy_std) -> Lost
-  double lost_xy_std = 1.0;             ///< m
-  double lost_likelihood_ratio = 0.5;   ///< w_fast / w_slow below this (recovery enabled) -> Lost
-  unsigned seed = 0;         ///< != 0: init*() reseed the instance's generator; 0: nondeterministic (std::random_device)
+#define CN_DOUBLE(n, d, lo, hi, g, desc) double n = d;
+#define CN_INT(n, d, lo, hi, g, desc) int n = d;
+#define CN_BOOL(n, d, g, desc) bool n = d;
+#define CN_ENUM(n, T, d, g, desc, labels) T n = static_cast<T>(d);
+#include "composite_nav/params/localizer.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
 
-  /** Throws std::invalid_argument naming the first bad field. */
+  /** Every field within its table range, plus the relations between fields
+   *  (max_particles >= min_particles, recovery_alpha_fast > recovery_alpha_slow when recovery
+   *  is on, lost_xy_std > converged_xy_std). Throws std::invalid_argument naming the first
+   *  bad field. */
   void validate() const;
-  /** True when switching from a to b needs a re-initialisation (the [reinit] fields). */
+  /** True when switching from a to b needs a re-initialisation (max_particles or kld_adaptive differ). */
   static bool needsReinit(const LocalizerParams& a, const LocalizerParams& b);
 };
 

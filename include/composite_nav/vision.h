@@ -44,65 +44,25 @@ enum class YawMode { LookAhead = 0, Line = 1 };
 enum class VisionReliabilityModel { Paper = 0, Improved = 1 };
 
 /**
- * Tunables of the vision stage. The defaults here mirror cfg/Vision.cfg, which is the
- * source of truth at run time (the nodelet copies every field from the reconfigure
- * config; test/python/test_cfg_defaults.py checks that the two agree).
+ * Tunables of the vision stage. Members, defaults and ranges come from the table
+ * include/composite_nav/params/vision.def (with the shared geometry.def: nav_fraction and
+ * lookahead, one definition for the vision and the fusion), which also generates
+ * cfg/Vision.cfg, the vision nodelet's config mapping and the Python binding
+ * (doc/PARAMETERS.md).
  */
 struct VisionParams {
-  // Region of interest, as fractions of the image size.
-  double roi_top = 0.20;
-  double roi_bottom = 1.0;
-  double roi_left = 0.0;
-  double roi_right = 1.0;
-  // Adaptive gamma (eq. 3-4), clamped to [gamma_min, gamma_max].
-  bool gamma_enabled = true;
-  double gamma_min = 0.2;
-  double gamma_max = 5.0;
-  int blur_kernel = 5;  ///< Gaussian blur before Canny, odd px; 0 or 1 disables
-  // Canny.
-  double canny_low = 40.0;
-  double canny_high = 120.0;
-  // Probabilistic Hough.
-  double hough_rho = 1.0;        ///< px
-  double hough_theta_deg = 1.0;  ///< deg
-  int hough_threshold = 40;      ///< accumulator votes
-  double hough_min_length = 40;  ///< px
-  double hough_max_gap = 10;     ///< px
-  // Edge sanity filters.
-  double min_angle_deg = 12.0;  ///< segment angle from the image horizontal, lower bound
-  double max_angle_deg = 89.0;  ///< upper bound (vertical posts excluded by slope sign)
-  double side_margin = 0.15;    ///< a left edge's lower end must lie left of (0.5+margin)*width
-  double edge_merge_px = 6.0;   ///< segments this close to the chosen one join its fit
-  /// Beyond the paper: choose the most extreme *consistent* pair (parallel on the floor,
-  /// plausible width) among edge_candidates hypotheses per side. false = paper's rule.
-  bool edge_pairing = true;
-  int edge_candidates = 4;
-  double max_edge_parallelism_deg = 6.0;
-  double expected_width = 1.2;   ///< m, the farm's aisle width for pairing; 0 = unknown
-  double width_tolerance = 0.25; ///< fraction of expected_width a consistent pair may deviate
-  double min_aisle_width = 0.5;  ///< m, plausibility of the measured width
-  double max_aisle_width = 2.5;  ///< m
-  // Navigation lines and yaw.
-  double nav_fraction = 1.0 / 3.0;  ///< distance of a nav line from its edge / aisle width
-  NavLine nav_line = NavLine::Left;
-  double lookahead = 1.5;  ///< m, distance of the look-ahead target along the line
-  YawMode yaw_mode = YawMode::LookAhead;
-  // Bird's-eye view used for the width-variance reliability (eq. 8-10).
-  double bev_x_min = 0.8;        ///< m ahead of base_link
-  double bev_x_max = 3.5;        ///< m
-  double bev_y_half = 1.5;       ///< m to each side
-  double bev_resolution = 0.02;  ///< m per BEV pixel
-  double floor_tolerance = 45;   ///< grey levels: |I - floor median| below this is floor
-  // Reliability.
-  VisionReliabilityModel reliability_model = VisionReliabilityModel::Improved;
-  double d_min = 0.002;    ///< m^2, width variance at or below which R_paper = 1 (doc/VISION.md)
-  double d_max = 0.05;     ///< m^2, width variance at or above which R_paper = 0
-  double saturation_level = 250;  ///< grey level counted as saturated
-  double parallel_sigma_deg = 4.0;  ///< edge-parallelism scale of the improved cue
-  double residual_min_px = 1.0;     ///< edge-fit RMS residual at or below which the fit cue is 1
-  double residual_max_px = 4.0;     ///< at or above which it is 0
-
-  /** Throws std::invalid_argument naming the first bad field. */
+#define CN_DOUBLE(n, d, lo, hi, g, desc) double n = d;
+#define CN_INT(n, d, lo, hi, g, desc) int n = d;
+#define CN_BOOL(n, d, g, desc) bool n = d;
+#define CN_ENUM(n, T, d, g, desc, labels) T n = static_cast<T>(d);
+#include "composite_nav/params/vision.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+  /** Every field within its table range, plus the relations between fields (roi_top <
+   *  roi_bottom, the min/max pairs ordered, blur_kernel odd, the bird's-eye view at most
+   *  4000 px a side). Throws std::invalid_argument naming the first bad field. */
   void validate() const;
 };
 

@@ -24,6 +24,7 @@
 #include <stdexcept>
 
 #include "composite_nav/angles.h"
+#include "composite_nav/params/table.h"
 
 namespace composite_nav {
 
@@ -46,47 +47,21 @@ bool fin(double v) { return std::isfinite(v); }
 }  // namespace
 
 void LocalizerParams::validate() const {
-  req(min_particles >= 1, "min_particles", "must be >= 1");
+  // Each field within its table range (localizer.def), then the relations between fields.
+#define CN_DOUBLE(n, d, lo, hi, g, desc) params::checkRange<double>("LocalizerParams", #n, n, lo, hi);
+#define CN_INT(n, d, lo, hi, g, desc) params::checkRange<int>("LocalizerParams", #n, n, lo, hi);
+#define CN_BOOL(n, d, g, desc)
+#define CN_ENUM(n, T, d, g, desc, labels) \
+  params::checkRange<int>("LocalizerParams", #n, static_cast<int>(n), 0, params::labelCount(labels) - 1);
+#include "composite_nav/params/localizer.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
   req(max_particles >= min_particles, "max_particles", "must be >= min_particles");
-  req(max_particles <= 1000000, "max_particles", "must be <= 1e6");
-  req(fin(kld_err) && kld_err > 0 && kld_err < 1, "kld_err", "must be in (0, 1)");
-  req(fin(kld_z) && kld_z > -5 && kld_z < 10, "kld_z", "must be in (-5, 10)");
-  req(fin(kld_bin_xy) && kld_bin_xy > 0, "kld_bin_xy", "must be > 0");
-  req(fin(kld_bin_yaw) && kld_bin_yaw > 0, "kld_bin_yaw", "must be > 0");
-  req(fin(update_min_d) && update_min_d >= 0, "update_min_d", "must be >= 0");
-  req(fin(update_min_a) && update_min_a >= 0, "update_min_a", "must be >= 0");
-  req(resample_interval >= 1, "resample_interval", "must be >= 1");
-  req(fin(resample_ess) && resample_ess >= 0 && resample_ess <= 1, "resample_ess", "must be in [0, 1]");
-  req(fin(recovery_alpha_slow) && recovery_alpha_slow >= 0 && recovery_alpha_slow < 1, "recovery_alpha_slow",
-      "must be in [0, 1)");
-  req(fin(recovery_alpha_fast) && recovery_alpha_fast >= 0 && recovery_alpha_fast <= 1, "recovery_alpha_fast",
-      "must be in [0, 1]");
   req(recovery_alpha_slow == 0.0 || recovery_alpha_fast > recovery_alpha_slow, "recovery_alpha_fast",
       "must be > recovery_alpha_slow when recovery is enabled");
-  req(fin(recovery_threshold) && recovery_threshold >= 0 && recovery_threshold < 1, "recovery_threshold",
-      "must be in [0, 1)");
-  req(laser_max_beams >= 2, "laser_max_beams", "must be >= 2");
-  req(fin(laser_z_hit) && laser_z_hit >= 0 && laser_z_hit <= 1, "laser_z_hit", "must be in [0, 1]");
-  req(fin(laser_z_rand) && laser_z_rand > 0 && laser_z_rand <= 1, "laser_z_rand", "must be in (0, 1]");
-  req(fin(laser_sigma_hit) && laser_sigma_hit > 0, "laser_sigma_hit", "must be > 0");
-  req(fin(laser_likelihood_max_dist) && laser_likelihood_max_dist > 0, "laser_likelihood_max_dist", "must be > 0");
-  req(fin(likelihood_power) && likelihood_power > 0 && likelihood_power <= 1, "likelihood_power", "must be in (0, 1]");
-  req(fin(init_likelihood_power) && init_likelihood_power > 0 && init_likelihood_power <= 1, "init_likelihood_power",
-      "must be in (0, 1]");
-  req(converged_updates >= 1, "converged_updates", "must be >= 1");
-  req(fin(odom_alpha1) && odom_alpha1 >= 0, "odom_alpha1", "must be >= 0");
-  req(fin(odom_alpha2) && odom_alpha2 >= 0, "odom_alpha2", "must be >= 0");
-  req(fin(odom_alpha3) && odom_alpha3 >= 0, "odom_alpha3", "must be >= 0");
-  req(fin(odom_alpha4) && odom_alpha4 >= 0, "odom_alpha4", "must be >= 0");
-  req(fin(match_dist) && match_dist > 0, "match_dist", "must be > 0");
-  req(fin(converged_xy_std) && converged_xy_std > 0, "converged_xy_std", "must be > 0");
-  req(fin(converged_yaw_std) && converged_yaw_std > 0, "converged_yaw_std", "must be > 0");
-  req(fin(converged_match) && converged_match >= 0 && converged_match <= 1, "converged_match", "must be in [0, 1]");
-  req(fin(lost_match) && lost_match >= 0 && lost_match <= 1, "lost_match", "must be in [0, 1]");
-  req(lost_updates >= 1, "lost_updates", "must be >= 1");
-  req(fin(lost_xy_std) && lost_xy_std > converged_xy_std, "lost_xy_std", "must be > converged_xy_std");
-  req(fin(lost_likelihood_ratio) && lost_likelihood_ratio >= 0 && lost_likelihood_ratio < 1, "lost_likelihood_ratio",
-      "must be in [0, 1)");
+  req(lost_xy_std > converged_xy_std, "lost_xy_std", "must be > converged_xy_std");
 }
 
 bool LocalizerParams::needsReinit(const LocalizerParams& a, const LocalizerParams& b) {
@@ -427,7 +402,7 @@ void Localizer::setMap(const OccupancyGridData& grid) {
 
 void Localizer::initCommon() {
   // seed 0: keep the instance's stream (seeded from std::random_device at construction).
-  if (params_.seed != 0) impl_->rng.seed(params_.seed);
+  if (params_.seed != 0) impl_->rng.seed(static_cast<uint32_t>(params_.seed));
   pf_ = std::make_unique<Filter>(1);
   pf_->options.metricMap = map_->mrptMap();
   applyFilterOptions();

@@ -361,13 +361,14 @@ NavOutput Navigator::step(double now, double dt) {
   if (ls.valid) out.lateral_laser = ls.lateral;
 
   // 2. Leg progress: a monitoring point reached starts its dwell; the leg's end (within
-  // goal_tolerance) moves on to the next leg, whose progress the next laser pose sets.
+  // goal_tolerance, not while dwelling) moves on to the next leg, whose progress the next
+  // laser pose sets.
   if (next_stop_ < leg.stops.size() && last_along_ >= leg.stops[next_stop_].first) {
     dwell_until_ = now + leg.stops[next_stop_].second;
     ++next_stop_;
   }
-  if (now < dwell_until_) return finish(0, 0, dt, NavPhase::Dwelling, "monitoring point", out);
-  if (last_along_ >= lv.length - P.goal_tolerance) {
+  const bool dwelling = now < dwell_until_;
+  if (!dwelling && last_along_ >= lv.length - P.goal_tolerance) {
     ++leg_;
     next_stop_ = 0;
     last_along_ = 0;
@@ -405,7 +406,13 @@ NavOutput Navigator::step(double now, double dt) {
   out.dominant = f.dominant;
   if (f.valid) out.heading_error = wrapAngle(f.yaw + std::atan2(-f.lateral, P.lookahead));
 
-  // 5. The control law.
+  // 5. The control law. At a monitoring point the robot stands still for the dwell time;
+  // the fusion goes on (the estimate stays valid, and a wrapper around another planner can
+  // tell a stop from a lost source).
+  if (dwelling) {
+    turning_ = false;
+    return finish(0, 0, dt, NavPhase::Dwelling, "monitoring point", out);
+  }
   return control(f, lv, dt, out);
 }
 

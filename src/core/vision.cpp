@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "composite_nav/angles.h"
+#include "composite_nav/params/table.h"
 
 namespace composite_nav {
 
@@ -118,32 +119,30 @@ double normalizeDecreasing(double x, double x_min, double x_max) {
 }
 
 void VisionParams::validate() const {
-  require(roi_top >= 0 && roi_top < roi_bottom && roi_bottom <= 1, "need 0 <= roi_top < roi_bottom <= 1");
-  require(roi_left >= 0 && roi_left < roi_right && roi_right <= 1, "need 0 <= roi_left < roi_right <= 1");
-  require(gamma_min > 0 && gamma_min <= gamma_max, "need 0 < gamma_min <= gamma_max");
-  require(blur_kernel >= 0 && (blur_kernel <= 1 || blur_kernel % 2 == 1), "blur_kernel must be 0, 1 or odd");
-  require(canny_low >= 0 && canny_low <= canny_high, "need 0 <= canny_low <= canny_high");
-  require(hough_rho > 0 && hough_theta_deg > 0 && hough_threshold > 0, "Hough rho, theta, threshold must be > 0");
-  require(hough_min_length >= 0 && hough_max_gap >= 0, "Hough min_length and max_gap must be >= 0");
-  require(min_angle_deg >= 0 && min_angle_deg < max_angle_deg && max_angle_deg <= 90,
-          "need 0 <= min_angle_deg < max_angle_deg <= 90");
-  require(side_margin >= 0 && side_margin <= 0.5, "side_margin must be in [0, 0.5]");
-  require(edge_merge_px >= 0, "edge_merge_px must be >= 0");
-  require(edge_candidates >= 1 && edge_candidates <= 20, "edge_candidates must be in [1, 20]");
-  require(max_edge_parallelism_deg > 0, "max_edge_parallelism_deg must be > 0");
-  require(expected_width >= 0 && width_tolerance > 0, "need expected_width >= 0 and width_tolerance > 0");
-  require(min_aisle_width > 0 && min_aisle_width < max_aisle_width, "need 0 < min_aisle_width < max_aisle_width");
-  require(nav_fraction > 0 && nav_fraction < 0.5, "nav_fraction must be in (0, 0.5)");
-  require(lookahead > 0, "lookahead must be > 0");
-  require(bev_x_min > 0 && bev_x_min < bev_x_max, "need 0 < bev_x_min < bev_x_max");
-  require(bev_y_half > 0 && bev_resolution > 0, "bev_y_half and bev_resolution must be > 0");
+  // Each field within its table range (vision.def, geometry.def), then the rules that a range
+  // cannot say: relations between fields and blur_kernel's parity.
+#define CN_DOUBLE(n, d, lo, hi, g, desc) params::checkRange<double>("VisionParams", #n, n, lo, hi);
+#define CN_INT(n, d, lo, hi, g, desc) params::checkRange<int>("VisionParams", #n, n, lo, hi);
+#define CN_BOOL(n, d, g, desc)
+#define CN_ENUM(n, T, d, g, desc, labels) \
+  params::checkRange<int>("VisionParams", #n, static_cast<int>(n), 0, params::labelCount(labels) - 1);
+#include "composite_nav/params/vision.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+  require(roi_top < roi_bottom, "need roi_top < roi_bottom");
+  require(roi_left < roi_right, "need roi_left < roi_right");
+  require(gamma_min <= gamma_max, "need gamma_min <= gamma_max");
+  require(blur_kernel <= 1 || blur_kernel % 2 == 1, "blur_kernel must be 0, 1 or odd");
+  require(canny_low <= canny_high, "need canny_low <= canny_high");
+  require(min_angle_deg < max_angle_deg, "need min_angle_deg < max_angle_deg");
+  require(min_aisle_width < max_aisle_width, "need min_aisle_width < max_aisle_width");
+  require(bev_x_min < bev_x_max, "need bev_x_min < bev_x_max");
   require((bev_x_max - bev_x_min) / bev_resolution <= 4000 && 2 * bev_y_half / bev_resolution <= 4000,
           "bird's-eye view larger than 4000 px: raise bev_resolution");
-  require(floor_tolerance > 0, "floor_tolerance must be > 0");
-  require(d_min >= 0 && d_min < d_max, "need 0 <= d_min < d_max");
-  require(saturation_level > 0 && saturation_level <= 255, "saturation_level must be in (0, 255]");
-  require(residual_min_px >= 0 && residual_min_px < residual_max_px, "need 0 <= residual_min_px < residual_max_px");
-  require(parallel_sigma_deg > 0, "parallel_sigma_deg must be > 0");
+  require(d_min < d_max, "need d_min < d_max");
+  require(residual_min_px < residual_max_px, "need residual_min_px < residual_max_px");
 }
 
 VisionPipeline::VisionPipeline(const VisionParams& params, const CameraModel& camera) {

@@ -43,45 +43,19 @@
 namespace composite_nav {
 
 namespace {
-// The one mapping from the reconfigure config (cfg/Localizer.cfg, the source of truth) to
-// the core struct.
+// The one mapping from the reconfigure config (cfg/Localizer.cfg, generated from
+// params/localizer.def) to the core struct.
 LocalizerParams paramsFromConfig(const LocalizerConfig& c) {
   LocalizerParams p;
-  p.min_particles = c.min_particles;
-  p.max_particles = c.max_particles;
-  p.kld_adaptive = c.kld_adaptive;
-  p.kld_err = c.kld_err;
-  p.kld_z = c.kld_z;
-  p.kld_bin_xy = c.kld_bin_xy;
-  p.kld_bin_yaw = c.kld_bin_yaw;
-  p.update_min_d = c.update_min_d;
-  p.update_min_a = c.update_min_a;
-  p.resample_interval = c.resample_interval;
-  p.resample_ess = c.resample_ess;
-  p.recovery_alpha_slow = c.recovery_alpha_slow;
-  p.recovery_alpha_fast = c.recovery_alpha_fast;
-  p.recovery_threshold = c.recovery_threshold;
-  p.laser_max_beams = c.laser_max_beams;
-  p.laser_z_hit = c.laser_z_hit;
-  p.laser_z_rand = c.laser_z_rand;
-  p.laser_sigma_hit = c.laser_sigma_hit;
-  p.laser_likelihood_max_dist = c.laser_likelihood_max_dist;
-  p.likelihood_power = c.likelihood_power;
-  p.init_likelihood_power = c.init_likelihood_power;
-  p.odom_alpha1 = c.odom_alpha1;
-  p.odom_alpha2 = c.odom_alpha2;
-  p.odom_alpha3 = c.odom_alpha3;
-  p.odom_alpha4 = c.odom_alpha4;
-  p.match_dist = c.match_dist;
-  p.converged_xy_std = c.converged_xy_std;
-  p.converged_yaw_std = c.converged_yaw_std;
-  p.converged_match = c.converged_match;
-  p.converged_updates = c.converged_updates;
-  p.lost_match = c.lost_match;
-  p.lost_updates = c.lost_updates;
-  p.lost_xy_std = c.lost_xy_std;
-  p.lost_likelihood_ratio = c.lost_likelihood_ratio;
-  p.seed = static_cast<unsigned>(c.seed);
+#define CN_DOUBLE(n, ...) p.n = c.n;
+#define CN_INT(n, ...) p.n = c.n;
+#define CN_BOOL(n, ...) p.n = c.n;
+#define CN_ENUM(n, T, ...) p.n = static_cast<T>(c.n);
+#include "composite_nav/params/localizer.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
   return p;
 }
 

@@ -24,52 +24,19 @@
 namespace composite_nav {
 
 namespace {
-// The one mapping from the reconfigure config (cfg/Vision.cfg, the source of truth) to
-// the core structs.
+// The one mapping from the reconfigure config (cfg/Vision.cfg, generated from
+// params/vision.def) to the core struct.
 VisionParams paramsFromConfig(const VisionConfig& c) {
   VisionParams p;
-  p.roi_top = c.roi_top;
-  p.roi_bottom = c.roi_bottom;
-  p.roi_left = c.roi_left;
-  p.roi_right = c.roi_right;
-  p.gamma_enabled = c.gamma_enabled;
-  p.gamma_min = c.gamma_min;
-  p.gamma_max = c.gamma_max;
-  p.blur_kernel = c.blur_kernel;
-  p.canny_low = c.canny_low;
-  p.canny_high = c.canny_high;
-  p.hough_rho = c.hough_rho;
-  p.hough_theta_deg = c.hough_theta_deg;
-  p.hough_threshold = c.hough_threshold;
-  p.hough_min_length = c.hough_min_length;
-  p.hough_max_gap = c.hough_max_gap;
-  p.min_angle_deg = c.min_angle_deg;
-  p.max_angle_deg = c.max_angle_deg;
-  p.side_margin = c.side_margin;
-  p.edge_merge_px = c.edge_merge_px;
-  p.edge_pairing = c.edge_pairing;
-  p.edge_candidates = c.edge_candidates;
-  p.max_edge_parallelism_deg = c.max_edge_parallelism_deg;
-  p.expected_width = c.expected_width;
-  p.width_tolerance = c.width_tolerance;
-  p.min_aisle_width = c.min_aisle_width;
-  p.max_aisle_width = c.max_aisle_width;
-  p.nav_line = static_cast<NavLine>(c.nav_line);
-  p.nav_fraction = c.nav_fraction;
-  p.lookahead = c.lookahead;
-  p.yaw_mode = static_cast<YawMode>(c.yaw_mode);
-  p.bev_x_min = c.bev_x_min;
-  p.bev_x_max = c.bev_x_max;
-  p.bev_y_half = c.bev_y_half;
-  p.bev_resolution = c.bev_resolution;
-  p.floor_tolerance = c.floor_tolerance;
-  p.reliability_model = static_cast<VisionReliabilityModel>(c.reliability_model);
-  p.d_min = c.d_min;
-  p.d_max = c.d_max;
-  p.saturation_level = c.saturation_level;
-  p.residual_min_px = c.residual_min_px;
-  p.residual_max_px = c.residual_max_px;
-  p.parallel_sigma_deg = c.parallel_sigma_deg;
+#define CN_DOUBLE(n, ...) p.n = c.n;
+#define CN_INT(n, ...) p.n = c.n;
+#define CN_BOOL(n, ...) p.n = c.n;
+#define CN_ENUM(n, T, ...) p.n = static_cast<T>(c.n);
+#include "composite_nav/params/vision.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
   return p;
 }
 

@@ -49,15 +49,28 @@ void bindLocalizer(py::module_& m) {
 
   py::class_<LocalizerParams> lp(m, "LocalizerParams");
   lp.def(py::init<>()).def("validate", &LocalizerParams::validate);
-#define CN_RW(field) lp.def_readwrite(#field, &LocalizerParams::field)
-  CN_RW(min_particles); CN_RW(max_particles); CN_RW(kld_adaptive); CN_RW(kld_err); CN_RW(kld_z);
-  CN_RW(kld_bin_xy); CN_RW(kld_bin_yaw); CN_RW(update_min_d); CN_RW(update_min_a); CN_RW(resample_interval);
-  CN_RW(resample_ess); CN_RW(recovery_alpha_slow); CN_RW(recovery_alpha_fast); CN_RW(recovery_threshold);
-  CN_RW(laser_max_beams); CN_RW(laser_z_hit); CN_RW(laser_z_rand); CN_RW(laser_sigma_hit);
-  CN_RW(laser_likelihood_max_dist); CN_RW(likelihood_power); CN_RW(odom_alpha1); CN_RW(odom_alpha2);
-  CN_RW(odom_alpha3); CN_RW(odom_alpha4); CN_RW(match_dist); CN_RW(converged_xy_std); CN_RW(converged_yaw_std);
-  CN_RW(converged_match); CN_RW(lost_match); CN_RW(lost_updates); CN_RW(lost_xy_std); CN_RW(seed);
-#undef CN_RW
+#define CN_DOUBLE(n, ...) lp.def_readwrite(#n, &LocalizerParams::n);
+#define CN_INT(n, ...) lp.def_readwrite(#n, &LocalizerParams::n);
+#define CN_BOOL(n, ...) lp.def_readwrite(#n, &LocalizerParams::n);
+#define CN_ENUM(n, ...) lp.def_readwrite(#n, &LocalizerParams::n);
+#include "composite_nav/params/localizer.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+  lp.def_property_readonly_static("fields", [](py::object) {
+    py::list names;
+#define CN_DOUBLE(n, ...) names.append(#n);
+#define CN_INT(n, ...) names.append(#n);
+#define CN_BOOL(n, ...) names.append(#n);
+#define CN_ENUM(n, ...) names.append(#n);
+#include "composite_nav/params/localizer.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+    return names;
+  });
   lp.def_static("needs_reinit", &LocalizerParams::needsReinit);
 
   py::class_<OccupancyGridData>(m, "OccupancyGridData")

@@ -97,18 +97,28 @@ PYBIND11_MODULE(_core, m) {
 
   py::class_<VisionParams> vp(m, "VisionParams");
   vp.def(py::init<>()).def("validate", &VisionParams::validate);
-#define CN_RW(field) vp.def_readwrite(#field, &VisionParams::field)
-  CN_RW(roi_top); CN_RW(roi_bottom); CN_RW(roi_left); CN_RW(roi_right);
-  CN_RW(gamma_enabled); CN_RW(gamma_min); CN_RW(gamma_max); CN_RW(blur_kernel);
-  CN_RW(canny_low); CN_RW(canny_high); CN_RW(hough_rho); CN_RW(hough_theta_deg); CN_RW(hough_threshold);
-  CN_RW(hough_min_length); CN_RW(hough_max_gap); CN_RW(min_angle_deg); CN_RW(max_angle_deg);
-  CN_RW(side_margin); CN_RW(edge_merge_px); CN_RW(edge_pairing); CN_RW(edge_candidates);
-  CN_RW(max_edge_parallelism_deg); CN_RW(expected_width); CN_RW(width_tolerance); CN_RW(min_aisle_width); CN_RW(max_aisle_width);
-  CN_RW(nav_fraction); CN_RW(nav_line); CN_RW(lookahead); CN_RW(yaw_mode);
-  CN_RW(bev_x_min); CN_RW(bev_x_max); CN_RW(bev_y_half); CN_RW(bev_resolution); CN_RW(floor_tolerance);
-  CN_RW(reliability_model); CN_RW(d_min); CN_RW(d_max); CN_RW(saturation_level); CN_RW(residual_min_px); CN_RW(residual_max_px);
-  CN_RW(parallel_sigma_deg);
-#undef CN_RW
+#define CN_DOUBLE(n, ...) vp.def_readwrite(#n, &VisionParams::n);
+#define CN_INT(n, ...) vp.def_readwrite(#n, &VisionParams::n);
+#define CN_BOOL(n, ...) vp.def_readwrite(#n, &VisionParams::n);
+#define CN_ENUM(n, ...) vp.def_readwrite(#n, &VisionParams::n);
+#include "composite_nav/params/vision.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+  vp.def_property_readonly_static("fields", [](py::object) {
+    py::list names;
+#define CN_DOUBLE(n, ...) names.append(#n);
+#define CN_INT(n, ...) names.append(#n);
+#define CN_BOOL(n, ...) names.append(#n);
+#define CN_ENUM(n, ...) names.append(#n);
+#include "composite_nav/params/vision.def"
+#undef CN_DOUBLE
+#undef CN_INT
+#undef CN_BOOL
+#undef CN_ENUM
+    return names;
+  });
 
   py::class_<VisionTimings>(m, "VisionTimings")
       .def_readonly("preprocess", &VisionTimings::preprocess)

@@ -622,7 +622,12 @@ TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
     feed(nav, r, t);
     const int leg = nav.leg();
     const NavOutput o = nav.step(t, dt);
-    if (o.phase == NavPhase::Dwelling) dwell += dt;
+    if (o.phase == NavPhase::Dwelling) {
+      dwell += dt;
+      // A stop is a stop, and not a lost source: the fusion goes on while the robot stands.
+      EXPECT_TRUE(o.fused_valid) << "t " << t << ": " << o.reason;
+      if (dwell > 1.0) EXPECT_NEAR(o.v, 0.0, 1e-12);  // ramped down by acc_lim_x
+    }
     if (o.phase == NavPhase::Turning) ++turning;
     if (leg == 1 && o.weight_vision > 0) vision_on_transit = true;
     r.move(o.v, o.w, dt);

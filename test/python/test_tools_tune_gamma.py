@@ -45,7 +45,7 @@ def frames(tmp_path_factory):
 def test_sweep_writes_loadable_best_yaml_report_and_sheet(frames, tmp_path, capsys):
     out, rep, sheet = tmp_path / "best.yaml", tmp_path / "report.csv", tmp_path / "sheet.png"
     rc = tune_gamma.main([str(frames), "-o", str(out), "--report", str(rep), "--sheet", str(sheet),
-                          "--gamma", "on,off", "--canny", "40:120,1000:1001", "--hough-threshold", "40",
+                          "--gamma", "on,off", "--canny", "40:120,500:1000", "--hough-threshold", "40",
                           "--no-progress"])
     assert rc == 0, capsys.readouterr().err
     best = yaml.safe_load(out.read_text())
@@ -59,7 +59,7 @@ def test_sweep_writes_loadable_best_yaml_report_and_sheet(frames, tmp_path, caps
     lines = rep.read_text().splitlines()
     assert len(lines) == 1 + 4
     rows = [dict(zip(lines[0].split(","), ln.split(","))) for ln in lines[1:]]
-    assert all(float(r["detection_rate"]) == 0.0 for r in rows if r["canny_low"] == "1000.0")
+    assert all(float(r["detection_rate"]) == 0.0 for r in rows if r["canny_low"] == "500.0")
     assert max(float(r["detection_rate"]) for r in rows) > 0.5
     img = cv2.imread(str(sheet))
     assert img is not None and img.shape[1] >= 4 * 320 and img.std() > 10

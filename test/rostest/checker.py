@@ -39,7 +39,7 @@ Parameters (private):
                  bound core (composite_nav.nav.replay) and requires the same fused yaw and
                  command at every step, for every step, with no input missing
     reach:       {along_end, by, line_offset (m, expected line = ~line shifted left by this),
-                  max_lateral, along_from (0)}: the ground truth gets within along_tol (0.3) of
+                  max_lateral, max_lateral_rmse (optional), along_from (0)}: the ground truth gets within along_tol (0.3) of
                  along_end before `by` (sim s), keeping |lateral error| <= max_lateral while
                  along_from <= along <= along_end
 """
@@ -366,20 +366,25 @@ class Checker(unittest.TestCase):
         self.assertTrue(ts, "no ground truth")
         t0 = ts[0]
         end, tol = c["along_end"], c.get("along_tol", 0.3)
-        reached, worst, n = None, 0.0, 0
+        reached, worst, n, sq = None, 0.0, 0, 0.0
         for t, (x, y, _) in zip(ts, poses):
             along = line.d[0] * (x - line.p[0]) + line.d[1] * (y - line.p[1])
             if reached is None and along >= end - tol:
                 reached = t - t0
             if c.get("along_from", 0.0) <= along <= end:
-                worst = max(worst, abs(line.offset(x, y) - c.get("line_offset", 0.0)))
+                e = line.offset(x, y) - c.get("line_offset", 0.0)
+                worst = max(worst, abs(e))
+                sq += e * e
                 n += 1
-        rospy.loginfo("reach: along_end %.2f reached at %s s (limit %.1f), max |lateral error| %.3f m over %d samples",
-                      end, None if reached is None else round(reached, 2), c["by"], worst, n)
+        rmse = math.sqrt(sq / n) if n else float("nan")
+        rospy.loginfo("reach: along_end %.2f reached at %s s (limit %.1f), max |lateral error| %.3f m, RMSE %.4f m "
+                      "over %d samples", end, None if reached is None else round(reached, 2), c["by"], worst, rmse, n)
         self.assertIsNotNone(reached, "the aisle end was never reached")
         self.assertLessEqual(reached, c["by"], "reached the aisle end too late")
         self.assertGreater(n, 0)
         self.assertLessEqual(worst, c["max_lateral"], "left the lateral bound")
+        if "max_lateral_rmse" in c:
+            self.assertLessEqual(rmse, c["max_lateral_rmse"], "lateral RMSE %.4f m" % rmse)
 
 
 if __name__ == "__main__":

@@ -44,7 +44,8 @@ def load_core():
 
 
 def param_names(params) -> List[str]:
-    return [n for n in dir(params) if not n.startswith("_") and not callable(getattr(params, n))]
+    """The tunables of a parameter struct, in its table's order (include/composite_nav/params/*.def)."""
+    return list(type(params).fields)
 
 
 def _is_enum(v) -> bool:
