@@ -35,6 +35,8 @@
  */
 #pragma once
 
+#include "composite_nav/params/table.h"
+
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
@@ -60,15 +62,9 @@ const char* toString(LocalizerState s);
  * seed != 0: init*() reseed the instance's generator; 0: nondeterministic (std::random_device).
  */
 struct LocalizerParams {
-#define CN_DOUBLE(n, d, lo, hi, g, desc) double n = d;
-#define CN_INT(n, d, lo, hi, g, desc) int n = d;
-#define CN_BOOL(n, d, g, desc) bool n = d;
-#define CN_ENUM(n, T, d, g, desc, labels) T n = static_cast<T>(d);
-#include "composite_nav/params/localizer.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
+#define CN_PARAMS_TABLE "composite_nav/params/localizer.def"
+#define CN_PARAMS_SELF LocalizerParams
+#include "composite_nav/params/struct_body.h"
 
   /** Every field within its table range, plus the relations between fields
    *  (max_particles >= min_particles, recovery_alpha_fast > recovery_alpha_slow when recovery

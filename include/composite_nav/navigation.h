@@ -13,6 +13,8 @@
  */
 #pragma once
 
+#include "composite_nav/params/table.h"
+
 #include <array>
 #include <cmath>
 #include <string>
@@ -31,15 +33,9 @@ namespace composite_nav {
  * generates cfg/Fusion.cfg, the fusion nodelet's config mapping and the Python binding.
  */
 struct NavigationParams {
-#define CN_DOUBLE(n, d, lo, hi, g, desc) double n = d;
-#define CN_INT(n, d, lo, hi, g, desc) int n = d;
-#define CN_BOOL(n, d, g, desc) bool n = d;
-#define CN_ENUM(n, T, d, g, desc, labels) T n = static_cast<T>(d);
-#include "composite_nav/params/navigation.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
+#define CN_PARAMS_TABLE "composite_nav/params/navigation.def"
+#define CN_PARAMS_SELF NavigationParams
+#include "composite_nav/params/struct_body.h"
   /** Every field within its table range, plus the relations between fields
    *  (turn_in_place_exit_yaw <= turn_in_place_yaw, the min/max pairs ordered). Throws
    *  std::invalid_argument naming the first bad field. */

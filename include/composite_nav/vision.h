@@ -26,6 +26,8 @@
  */
 #pragma once
 
+#include "composite_nav/params/table.h"
+
 #include <Eigen/Core>
 #include <array>
 #include <opencv2/core.hpp>
@@ -51,15 +53,9 @@ enum class VisionReliabilityModel { Paper = 0, Improved = 1 };
  * (doc/PARAMETERS.md).
  */
 struct VisionParams {
-#define CN_DOUBLE(n, d, lo, hi, g, desc) double n = d;
-#define CN_INT(n, d, lo, hi, g, desc) int n = d;
-#define CN_BOOL(n, d, g, desc) bool n = d;
-#define CN_ENUM(n, T, d, g, desc, labels) T n = static_cast<T>(d);
-#include "composite_nav/params/vision.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
+#define CN_PARAMS_TABLE "composite_nav/params/vision.def"
+#define CN_PARAMS_SELF VisionParams
+#include "composite_nav/params/struct_body.h"
   /** Every field within its table range, plus the relations between fields (roi_top <
    *  roi_bottom, the min/max pairs ordered, blur_kernel odd, the bird's-eye view at most
    *  4000 px a side). Throws std::invalid_argument naming the first bad field. */

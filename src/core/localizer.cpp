@@ -48,16 +48,7 @@ bool fin(double v) { return std::isfinite(v); }
 
 void LocalizerParams::validate() const {
   // Each field within its table range (localizer.def), then the relations between fields.
-#define CN_DOUBLE(n, d, lo, hi, g, desc) params::checkRange<double>("LocalizerParams", #n, n, lo, hi);
-#define CN_INT(n, d, lo, hi, g, desc) params::checkRange<int>("LocalizerParams", #n, n, lo, hi);
-#define CN_BOOL(n, d, g, desc)
-#define CN_ENUM(n, T, d, g, desc, labels) \
-  params::checkRange<int>("LocalizerParams", #n, static_cast<int>(n), 0, params::labelCount(labels) - 1);
-#include "composite_nav/params/localizer.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
+  params::checkRanges(*this, "LocalizerParams");
   req(max_particles >= min_particles, "max_particles", "must be >= min_particles");
   req(recovery_alpha_slow == 0.0 || recovery_alpha_fast > recovery_alpha_slow, "recovery_alpha_fast",
       "must be > recovery_alpha_slow when recovery is enabled");

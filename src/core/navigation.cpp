@@ -25,16 +25,7 @@ constexpr double kApproachMaxHeading = 20.0 * M_PI / 180.0;  // rad
 
 void NavigationParams::validate() const {
   // Each field within its table range (navigation.def), then the relations between fields.
-#define CN_DOUBLE(n, d, lo, hi, g, desc) params::checkRange<double>("NavigationParams", #n, n, lo, hi);
-#define CN_INT(n, d, lo, hi, g, desc) params::checkRange<int>("NavigationParams", #n, n, lo, hi);
-#define CN_BOOL(n, d, g, desc)
-#define CN_ENUM(n, T, d, g, desc, labels) \
-  params::checkRange<int>("NavigationParams", #n, static_cast<int>(n), 0, params::labelCount(labels) - 1);
-#include "composite_nav/params/navigation.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
+  params::checkRanges(*this, "NavigationParams");
   require(turn_in_place_exit_yaw <= turn_in_place_yaw, "turn_in_place_exit_yaw must be <= turn_in_place_yaw");
   require(laser_r_min < laser_r_max, "need laser_r_min < laser_r_max");
   require(laser_ct_std_min < laser_ct_std_max, "need laser_ct_std_min < laser_ct_std_max");

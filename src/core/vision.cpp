@@ -121,16 +121,7 @@ double normalizeDecreasing(double x, double x_min, double x_max) {
 void VisionParams::validate() const {
   // Each field within its table range (vision.def, geometry.def), then the rules that a range
   // cannot say: relations between fields and blur_kernel's parity.
-#define CN_DOUBLE(n, d, lo, hi, g, desc) params::checkRange<double>("VisionParams", #n, n, lo, hi);
-#define CN_INT(n, d, lo, hi, g, desc) params::checkRange<int>("VisionParams", #n, n, lo, hi);
-#define CN_BOOL(n, d, g, desc)
-#define CN_ENUM(n, T, d, g, desc, labels) \
-  params::checkRange<int>("VisionParams", #n, static_cast<int>(n), 0, params::labelCount(labels) - 1);
-#include "composite_nav/params/vision.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
+  params::checkRanges(*this, "VisionParams");
   require(roi_top < roi_bottom, "need roi_top < roi_bottom");
   require(roi_left < roi_right, "need roi_left < roi_right");
   require(gamma_min <= gamma_max, "need gamma_min <= gamma_max");

@@ -24,6 +24,7 @@
 #include "composite_nav/navigation.h"
 #include "composite_nav/navigator_inputs.h"
 #include "composite_nav/ros/messages.h"
+#include "composite_nav/ros/params.h"
 #include "composite_nav/ros/route_io.h"
 
 namespace composite_nav {
@@ -31,38 +32,11 @@ namespace composite_nav {
 namespace {
 // The one mapping from the reconfigure config (cfg/Fusion.cfg, the source of truth) to
 // the core struct.
-NavigationParams paramsFromConfig(const FusionConfig& c) {
-  NavigationParams p;
-#define CN_DOUBLE(n, ...) p.n = c.n;
-#define CN_INT(n, ...) p.n = c.n;
-#define CN_BOOL(n, ...) p.n = c.n;
-#define CN_ENUM(n, T, ...) p.n = static_cast<T>(c.n);
-#include "composite_nav/params/navigation.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-  return p;
-}
+NavigationParams paramsFromConfig(const FusionConfig& c) { return ros_conv::paramsFromConfig<NavigationParams>(c); }
 
 // ~variant: the variant's preset values go to the parameter server for every tunable the
 // user did not set, before the reconfigure server reads it; explicit values win.
-void applyVariantDefaults(ros::NodeHandle& pnh, Variant v) {
-  const NavigationParams p = navigationPreset(v);
-#define CN_DOUBLE(n, ...) \
-  if (!pnh.hasParam(#n)) pnh.setParam(#n, p.n);
-#define CN_INT(n, ...) \
-  if (!pnh.hasParam(#n)) pnh.setParam(#n, p.n);
-#define CN_BOOL(n, ...) \
-  if (!pnh.hasParam(#n)) pnh.setParam(#n, p.n);
-#define CN_ENUM(n, ...) \
-  if (!pnh.hasParam(#n)) pnh.setParam(#n, static_cast<int>(p.n));
-#include "composite_nav/params/navigation.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-}
+void applyVariantDefaults(ros::NodeHandle& pnh, Variant v) { ros_conv::setUnsetParams(pnh, navigationPreset(v)); }
 
 const char* phaseName(NavPhase p) {
   switch (p) {

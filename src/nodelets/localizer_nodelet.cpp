@@ -39,25 +39,14 @@
 #include "composite_nav/grid_map.h"
 #include "composite_nav/localizer.h"
 #include "composite_nav/ros/messages.h"
+#include "composite_nav/ros/params.h"
 
 namespace composite_nav {
 
 namespace {
 // The one mapping from the reconfigure config (cfg/Localizer.cfg, generated from
 // params/localizer.def) to the core struct.
-LocalizerParams paramsFromConfig(const LocalizerConfig& c) {
-  LocalizerParams p;
-#define CN_DOUBLE(n, ...) p.n = c.n;
-#define CN_INT(n, ...) p.n = c.n;
-#define CN_BOOL(n, ...) p.n = c.n;
-#define CN_ENUM(n, T, ...) p.n = static_cast<T>(c.n);
-#include "composite_nav/params/localizer.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-  return p;
-}
+LocalizerParams paramsFromConfig(const LocalizerConfig& c) { return ros_conv::paramsFromConfig<LocalizerParams>(c); }
 
 bool fin(double x) { return std::isfinite(x); }
 

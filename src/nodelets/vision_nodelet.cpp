@@ -19,6 +19,7 @@
 #include "composite_nav/navigator_inputs.h"
 #include "composite_nav/ros/conversions.h"
 #include "composite_nav/ros/messages.h"
+#include "composite_nav/ros/params.h"
 #include "composite_nav/vision.h"
 
 namespace composite_nav {
@@ -26,19 +27,7 @@ namespace composite_nav {
 namespace {
 // The one mapping from the reconfigure config (cfg/Vision.cfg, generated from
 // params/vision.def) to the core struct.
-VisionParams paramsFromConfig(const VisionConfig& c) {
-  VisionParams p;
-#define CN_DOUBLE(n, ...) p.n = c.n;
-#define CN_INT(n, ...) p.n = c.n;
-#define CN_BOOL(n, ...) p.n = c.n;
-#define CN_ENUM(n, T, ...) p.n = static_cast<T>(c.n);
-#include "composite_nav/params/vision.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-  return p;
-}
+VisionParams paramsFromConfig(const VisionConfig& c) { return ros_conv::paramsFromConfig<VisionParams>(c); }
 
 void mountingFromConfig(const VisionConfig& c, CameraModel* cam) {
   cam->cam_x = c.cam_x;

@@ -3,6 +3,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bind_params.h"
+
 #include "composite_nav/navigation.h"
 #include "composite_nav/navigator_inputs.h"
 #include "composite_nav/route.h"
@@ -44,30 +46,7 @@ void bindControl(py::module_& m) {
   m.def("parse_route", &parseRoute, py::arg("yaml_text"), py::arg("source") = "<string>");
   m.def("load_route_file", &loadRouteFile, py::arg("path"));
 
-  py::class_<NavigationParams> np(m, "NavigationParams");
-  np.def(py::init<>()).def("validate", &NavigationParams::validate);
-#define CN_DOUBLE(n, ...) np.def_readwrite(#n, &NavigationParams::n);
-#define CN_INT(n, ...) np.def_readwrite(#n, &NavigationParams::n);
-#define CN_BOOL(n, ...) np.def_readwrite(#n, &NavigationParams::n);
-#define CN_ENUM(n, ...) np.def_readwrite(#n, &NavigationParams::n);
-#include "composite_nav/params/navigation.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-  np.def_property_readonly_static("fields", [](py::object) {
-    py::list names;
-#define CN_DOUBLE(n, ...) names.append(#n);
-#define CN_INT(n, ...) names.append(#n);
-#define CN_BOOL(n, ...) names.append(#n);
-#define CN_ENUM(n, ...) names.append(#n);
-#include "composite_nav/params/navigation.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-    return names;
-  });
+  auto np = bindParams<NavigationParams>(m, "NavigationParams");
 
   py::enum_<Variant>(m, "Variant").value("Improved", Variant::Improved).value("Paper", Variant::Paper);
   m.def("variant_from_string", &variantFromString);

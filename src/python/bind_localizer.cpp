@@ -5,6 +5,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bind_params.h"
+
 #include <cstring>
 
 #include "composite_nav/grid_map.h"
@@ -47,30 +49,7 @@ void bindLocalizer(py::module_& m) {
       .value("Tracking", LocalizerState::Tracking)
       .value("Lost", LocalizerState::Lost);
 
-  py::class_<LocalizerParams> lp(m, "LocalizerParams");
-  lp.def(py::init<>()).def("validate", &LocalizerParams::validate);
-#define CN_DOUBLE(n, ...) lp.def_readwrite(#n, &LocalizerParams::n);
-#define CN_INT(n, ...) lp.def_readwrite(#n, &LocalizerParams::n);
-#define CN_BOOL(n, ...) lp.def_readwrite(#n, &LocalizerParams::n);
-#define CN_ENUM(n, ...) lp.def_readwrite(#n, &LocalizerParams::n);
-#include "composite_nav/params/localizer.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-  lp.def_property_readonly_static("fields", [](py::object) {
-    py::list names;
-#define CN_DOUBLE(n, ...) names.append(#n);
-#define CN_INT(n, ...) names.append(#n);
-#define CN_BOOL(n, ...) names.append(#n);
-#define CN_ENUM(n, ...) names.append(#n);
-#include "composite_nav/params/localizer.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-    return names;
-  });
+  auto lp = bindParams<LocalizerParams>(m, "LocalizerParams");
   lp.def_static("needs_reinit", &LocalizerParams::needsReinit);
 
   py::class_<OccupancyGridData>(m, "OccupancyGridData")

@@ -5,6 +5,8 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include "bind_params.h"
+
 #include "composite_nav/fusion.h"
 #include "composite_nav/synthetic_aisle.h"
 #include "composite_nav/vision.h"
@@ -95,30 +97,7 @@ PYBIND11_MODULE(_core, m) {
         return py::make_tuple(px->x(), px->y());
       });
 
-  py::class_<VisionParams> vp(m, "VisionParams");
-  vp.def(py::init<>()).def("validate", &VisionParams::validate);
-#define CN_DOUBLE(n, ...) vp.def_readwrite(#n, &VisionParams::n);
-#define CN_INT(n, ...) vp.def_readwrite(#n, &VisionParams::n);
-#define CN_BOOL(n, ...) vp.def_readwrite(#n, &VisionParams::n);
-#define CN_ENUM(n, ...) vp.def_readwrite(#n, &VisionParams::n);
-#include "composite_nav/params/vision.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-  vp.def_property_readonly_static("fields", [](py::object) {
-    py::list names;
-#define CN_DOUBLE(n, ...) names.append(#n);
-#define CN_INT(n, ...) names.append(#n);
-#define CN_BOOL(n, ...) names.append(#n);
-#define CN_ENUM(n, ...) names.append(#n);
-#include "composite_nav/params/vision.def"
-#undef CN_DOUBLE
-#undef CN_INT
-#undef CN_BOOL
-#undef CN_ENUM
-    return names;
-  });
+  auto vp = bindParams<VisionParams>(m, "VisionParams");
 
   py::class_<VisionTimings>(m, "VisionTimings")
       .def_readonly("preprocess", &VisionTimings::preprocess)
