@@ -17,7 +17,6 @@
   <arg name="cmd_vel" default="/cmd_vel"/>
   <arg name="line_cmd_vel" default="/composite_nav/line_cmd_vel" doc="the fusion's own command (not driving)"/>
   <arg name="local_planner" default="wrapper" doc="wrapper: composite_nav/CompositeLocalPlanner around TEB; teb: TEB alone (comparison)"/>
-  <arg name="local_planner_mode" default="plan" doc="wrapper: plan (TEB follows the fused line) or correct (TEB's command corrected)"/>
   <arg name="nav_line" default="0"/>
   <arg name="initial_pose_x" default=""/>
   <arg name="initial_pose_y" default=""/>
@@ -48,7 +47,6 @@
     <rosparam command="load" file="$(arg costmap_params)"/>
     <rosparam command="load" file="$(arg teb_params)" ns="CompositeLocalPlanner/TebLocalPlannerROS"/>
     <rosparam command="load" file="$(arg teb_params)" ns="TebLocalPlannerROS"/>
-    <param name="CompositeLocalPlanner/mode" value="$(arg local_planner_mode)"/>
     <param if="$(eval local_planner == 'teb')" name="base_local_planner" value="teb_local_planner/TebLocalPlannerROS"/>
   </node>
 </launch>

@@ -6,7 +6,6 @@ global_costmap:
   update_frequency: 1.0
   publish_frequency: 0.5
   transform_tolerance: 0.5
-  static_map: true
   rolling_window: false
   footprint: [[-0.254, -0.215], [-0.254, 0.215], [0.254, 0.215], [0.254, -0.215]]
   plugins:

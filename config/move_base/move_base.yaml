@@ -17,7 +17,6 @@ NavfnROS:
 
 CompositeLocalPlanner:
   inner_planner: teb_local_planner/TebLocalPlannerROS
-  mode: plan                       # plan: the fused navigation line is TEB's plan in aisles; correct: correct TEB's command
   fusion_topic: /composite_nav/fusion
   fusion_timeout: 0.5
   plan_spacing: 0.1

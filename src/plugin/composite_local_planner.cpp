@@ -1,9 +1,9 @@
 // nav_core::BaseLocalPlanner plugin composite_nav/CompositeLocalPlanner: loads an inner
 // local planner through pluginlib (~inner_planner, e.g. teb_local_planner/TebLocalPlannerROS)
-// and, from the latest composite_nav/FusionState, either hands it a local plan along the fused
-// navigation line within aisles (~mode: plan, default; plan_feeder.h) or corrects its command
-// with the fused yaw (~mode: correct; fused_yaw_corrector.h). Dwelling at a monitoring point
-// is a zero command in both modes.
+// and, from the latest composite_nav/FusionState, hands it a local plan along the fused
+// navigation line within aisles (plan_feeder.h); dwelling at a monitoring point is a zero
+// command. (Correcting the inner planner's command with the fused yaw instead was measured
+// and dropped: the inner planner fights the added term, README "Inside move_base".)
 // Built when nav_core is found; without it, compiled against test/nav_core_double.
 #include <composite_nav/FusionState.h>
 #include <costmap_2d/costmap_2d_ros.h>
@@ -19,7 +19,6 @@
 #include <memory>
 #include <string>
 
-#include "fused_yaw_corrector.h"
 #include "plan_feeder.h"
 
 namespace composite_nav {
@@ -39,7 +38,6 @@ class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
   ~CompositeLocalPlanner() override {
     fusion_sub_.shutdown();
     feeder_.reset();
-    corrected_.reset();
     inner_.reset();  // before loader_ unloads the library
   }
 
@@ -52,20 +50,11 @@ class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
     std::string inner_name;
     if (!pnh.getParam("inner_planner", inner_name) || inner_name.empty())
       throw std::invalid_argument("CompositeLocalPlanner: set ~" + name + "/inner_planner (e.g. teb_local_planner/TebLocalPlannerROS)");
-    std::string mode = "plan";
-    pnh.param<std::string>("mode", mode, mode);
-    if (mode != "plan" && mode != "correct")
-      throw std::invalid_argument("CompositeLocalPlanner: ~" + name + "/mode must be plan or correct, got '" + mode + "'");
     PlanFeederParams fp;
     pnh.param("fusion_timeout", fp.timeout, fp.timeout);
     pnh.param("plan_spacing", fp.spacing, fp.spacing);
     pnh.param("plan_max_length", fp.max_length, fp.max_length);
     fp.validate();  // throws naming the bad parameter
-    NavigationParams p;
-    pnh.param("steer_gain", p.steer_gain, p.steer_gain);
-    pnh.param("lookahead", p.lookahead, p.lookahead);
-    pnh.param("max_vel_theta", p.max_vel_theta, p.max_vel_theta);
-    corrector_.setParams(p, fp.timeout);
 
     // The inner planner reads its parameters from its own namespace (~<name>/<inner short name>).
     const std::string inner_ns = name + "/" + loader_.getName(inner_name);
@@ -78,16 +67,11 @@ class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
     tf_ = tf;
     global_frame_ = costmap_ros->getGlobalFrameID();
     base_frame_ = costmap_ros->getBaseFrameID();
-    correct_mode_ = mode == "correct";
-    if (correct_mode_) {
-      corrected_ = std::make_unique<CorrectedPlanner<nav_core::BaseLocalPlanner>>(inner_.get(), &corrector_);
-    } else {
-      feeder_ = std::make_unique<PlanFeeder<nav_core::BaseLocalPlanner>>(
-          inner_.get(), &fusion_, fp,
-          [this](const std::vector<PlanPose>& plan, double stamp, std::vector<geometry_msgs::PoseStamped>* out) {
-            return toGlobal(plan, stamp, out);
-          });
-    }
+    feeder_ = std::make_unique<PlanFeeder<nav_core::BaseLocalPlanner>>(
+        inner_.get(), &fusion_, fp,
+        [this](const std::vector<PlanPose>& plan, double stamp, std::vector<geometry_msgs::PoseStamped>* out) {
+          return toGlobal(plan, stamp, out);
+        });
 
     std::string topic;
     pnh.param<std::string>("fusion_topic", topic, "/composite_nav/fusion");
@@ -101,22 +85,18 @@ class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
       s.heading_error = m->heading_error;
       s.remaining = m->remaining;
       fusion_.update(s);
-      corrector_.update(m->yaw_fused, m->valid, s.stamp);
     });
-    ROS_INFO("CompositeLocalPlanner %s: inner %s, mode %s, fusion from %s, plans in %s", name.c_str(),
-             inner_name.c_str(), mode.c_str(), topic.c_str(), global_frame_.c_str());
+    ROS_INFO("CompositeLocalPlanner %s: inner %s, fusion from %s, plans in %s", name.c_str(), inner_name.c_str(),
+             topic.c_str(), global_frame_.c_str());
     initialized_ = true;
   }
 
   bool setPlan(const std::vector<geometry_msgs::PoseStamped>& plan) override {
-    if (!initialized_) return false;
-    return correct_mode_ ? inner_->setPlan(plan) : feeder_->setPlan(plan);
+    return initialized_ && feeder_->setPlan(plan);
   }
 
   bool isGoalReached() override {
-    if (!initialized_) return false;
-    if (correct_mode_) return fusion_.get().phase != NavPhase::Dwelling && inner_->isGoalReached();
-    return feeder_->isGoalReached();
+    return initialized_ && feeder_->isGoalReached();
   }
 
   bool computeVelocityCommands(geometry_msgs::Twist& cmd_vel) override {
@@ -125,18 +105,6 @@ class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
       return false;
     }
     const double now = ros::Time::now().toSec();
-    if (correct_mode_) {
-      const FusionSnapshot s = fusion_.get();
-      if (s.have && std::abs(now - s.stamp) <= 0.5 && s.phase == NavPhase::Dwelling) {
-        cmd_vel = geometry_msgs::Twist();  // a stop is a stop
-        return true;
-      }
-      bool corrected = false;
-      const bool ok = corrected_->computeVelocityCommands(cmd_vel, now, &corrected);
-      if (ok && !corrected)
-        ROS_WARN_THROTTLE(10, "CompositeLocalPlanner: no fresh valid fused yaw, passing the inner command through");
-      return ok;
-    }
     const bool ok = feeder_->computeVelocityCommands(cmd_vel, now);
     const CycleDecision& d = feeder_->lastDecision();
     if (d.kind != last_kind_) {
@@ -176,14 +144,12 @@ class CompositeLocalPlanner : public nav_core::BaseLocalPlanner {
 
   pluginlib::ClassLoader<nav_core::BaseLocalPlanner> loader_;
   boost::shared_ptr<nav_core::BaseLocalPlanner> inner_;
-  FusedYawCorrector corrector_;
   FusionLatest fusion_;
-  std::unique_ptr<CorrectedPlanner<nav_core::BaseLocalPlanner>> corrected_;
   std::unique_ptr<PlanFeeder<nav_core::BaseLocalPlanner>> feeder_;
   ros::Subscriber fusion_sub_;
   tf2_ros::Buffer* tf_ = nullptr;
   std::string global_frame_, base_frame_;
-  bool correct_mode_ = false, initialized_ = false;
+  bool initialized_ = false;
   CycleDecision::Kind last_kind_ = CycleDecision::Kind::GlobalPlan;
 };
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Navigation benchmark: the package's own line follower, move_base + the wrapper (plan and
-correct modes) around TEB, and TEB alone, on the same simulated aisle and seeds, in one run.
+"""Navigation benchmark: the package's own line follower, move_base + the wrapper around TEB,
+and TEB alone, on the same simulated aisle and seeds, in one run.
 
 Each run is test/bench/nav_bench.launch on its own ROS master (live simulator, nominal
 scenario, aisle 1 of the default house, right navigation line, x 3 -> 16 with monitoring
@@ -29,8 +29,7 @@ import tempfile
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-CONFIGS = {"own": ("own", "plan"), "wrapper_plan": ("wrapper", "plan"), "wrapper_correct": ("wrapper", "correct"),
-           "teb": ("teb", "plan")}
+CONFIGS = ("own", "wrapper", "teb")
 ALONG_FROM, ALONG_TO = 1.0, 12.0
 
 
@@ -41,11 +40,10 @@ def free_port():
 
 
 def run_once(config, seed, out, timeout_wall):
-    kind, mode = CONFIGS[config]
     port = free_port()
     env = dict(os.environ, ROS_MASTER_URI="http://127.0.0.1:%d" % port, ROS_IP="127.0.0.1")
-    cmd = ["roslaunch", "-p", str(port), "composite_nav", "nav_bench.launch", "config:=" + kind, "mode:=" + mode,
-           "seed:=%d" % seed, "out:=" + out]
+    cmd = ["roslaunch", "-p", str(port), "composite_nav", "nav_bench.launch", "config:=" + config, "seed:=%d" % seed,
+           "out:=" + out]
     t = time.time()
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
     try:

@@ -2,12 +2,11 @@
      aisle 1 of the default house (config/routes/sim_aisle1.yaml: x 3 -> 16 on the right
      line, monitoring points at 4 m and 9 m), driven by
        own      the package's own line follower (fusion nodelet -> /cmd_vel)
-       wrapper  move_base + navfn + CompositeLocalPlanner(mode) around TEB
+       wrapper  move_base + navfn + CompositeLocalPlanner around TEB
        teb      move_base + navfn + TEB alone
      and a recorder that writes the run's samples to ~out when the aisle's end is reached. -->
 <launch>
   <arg name="config" doc="own | wrapper | teb"/>
-  <arg name="mode" default="plan" doc="wrapper: plan | correct"/>
   <arg name="seed" default="0"/>
   <arg name="out"/>
   <arg name="timeout" default="120.0" doc="sim s"/>
@@ -33,7 +32,6 @@
       <arg name="initial_pose_x" value="3.0"/>
       <arg name="initial_pose_y" value="5.5333"/>
       <arg name="local_planner" value="$(eval 'teb' if config == 'teb' else 'wrapper')"/>
-      <arg name="local_planner_mode" value="$(arg mode)"/>
     </include>
     <node pkg="composite_nav" type="send_goal.py" name="send_goal" output="screen">
       <rosparam>{goal: [16.0, 5.5333, 0.0], delay: 4.0}</rosparam>

@@ -38,6 +38,15 @@ Parameters (private):
                  what the fusion nodelet consumed and published, then replays it through the
                  bound core (composite_nav.nav.replay) and requires the same fused yaw and
                  command at every step, for every step, with no input missing
+    plugin:      {base (e.g. nav_core), package}: `rospack plugins --attrib=plugin <base>` lists
+                 the package (what pluginlib, and so move_base, finds plugins by)
+    rosout:      {max_errors (0), ignore: [substrings]}: messages of level ERROR or FATAL on
+                 /rosout_agg from any node during the run, except those containing an ignored
+                 substring
+    dwell:       {fusion_topic, cmd_topic, min_dwell_s, settle_s (0.5), max_v (0.01)}: while the
+                 fusion says Dwelling its estimate stays valid, and once a dwell has lasted
+                 settle_s every command on cmd_topic is below max_v; at least min_dwell_s of
+                 dwelling is seen (both timed by reception)
     reach:       {along_end, by, line_offset (m, expected line = ~line shifted left by this),
                   max_lateral, max_lateral_rmse (optional), along_from (0)}: the ground truth gets within along_tol (0.3) of
                  along_end before `by` (sim s), keeping |lateral error| <= max_lateral while
@@ -173,6 +182,25 @@ class Checker(unittest.TestCase):
                     t = m.header.stamp.to_sec()
                     s["msgs"].append((t if t > 0 else rospy.get_rostime().to_sec(), m))
                 rospy.Subscriber(c["topic"], FusionState, on_state, queue_size=1000)
+            elif kind == "plugin":
+                pass  # checked at the end
+            elif kind == "rosout":
+                from rosgraph_msgs.msg import Log
+
+                def on_log(m, s=s):
+                    if m.level >= Log.ERROR:
+                        s["msgs"].append("%s: %s" % (m.name, m.msg))
+                rospy.Subscriber("/rosout_agg", Log, on_log, queue_size=1000)
+            elif kind == "dwell":
+                from composite_nav.msg import FusionState
+                from geometry_msgs.msg import Twist
+                s["cmds"] = []
+                rospy.Subscriber(c["fusion_topic"], FusionState,
+                                 lambda m, s=s: s["msgs"].append((rospy.get_rostime().to_sec(), m.phase, m.valid)),
+                                 queue_size=1000)
+                rospy.Subscriber(c["cmd_topic"], Twist,
+                                 lambda m, s=s: s["cmds"].append((rospy.get_rostime().to_sec(), m.linear.x)),
+                                 queue_size=1000)
             elif kind == "replay":
                 from composite_nav.msg import AisleObservation, FusionState, LocalizerStatus
                 s["obs"], s["status"] = {}, {}
@@ -277,6 +305,17 @@ class Checker(unittest.TestCase):
                 self.check_reach(c, truth, line)
             elif kind == "replay":
                 self.check_replay(c, s)
+            elif kind == "rosout":
+                bad = [m for m in msgs if not any(i in m for i in c.get("ignore", []))]
+                rospy.loginfo("rosout: %d error lines (%d ignored)", len(bad), len(msgs) - len(bad))
+                self.assertLessEqual(len(bad), c.get("max_errors", 0), "error lines: %s" % bad[:5])
+            elif kind == "dwell":
+                self.check_dwell(c, s)
+            elif kind == "plugin":
+                import subprocess
+                out = subprocess.run(["rospack", "plugins", "--attrib=plugin", c["base"]], capture_output=True,
+                                     text=True).stdout
+                self.assertIn(c["package"] + " ", out, "rospack plugins --attrib=plugin %s: %r" % (c["base"], out))
 
     @staticmethod
     def _window(msgs, t_first, w):
@@ -346,6 +385,28 @@ class Checker(unittest.TestCase):
             self.assertTrue(vals, "no %s messages in [%.1f, %.1f)" % (c["topic"], w["from"], w["to"]))
             self.assertGreaterEqual(frac, w.get("min_fraction", 1.0), "%s in [%.1f, %.1f): %s"
                                     % (field, w["from"], w["to"], sorted(set(map(str, vals)))[:5]))
+
+    def check_dwell(self, c, s):
+        from composite_nav.msg import FusionState
+        states = s["msgs"]
+        dwell_s, since, windows = 0.0, None, []
+        invalid = 0
+        for (t, ph, valid), nxt in zip(states, states[1:] + [None]):
+            if ph == FusionState.PHASE_DWELLING:
+                invalid += int(not valid)
+                since = t if since is None else since
+                if nxt is not None:
+                    dwell_s += nxt[0] - t
+            elif since is not None:
+                windows.append((since, t))
+                since = None
+        settle = c.get("settle_s", 0.5)
+        moving = [(t, v) for t, v in s["cmds"] for a, b in windows if a + settle <= t < b and abs(v) > c.get("max_v", 0.01)]
+        rospy.loginfo("dwell: %.1f s dwelling in %d stops, %d invalid fusion states, %d commands above max_v",
+                      dwell_s, len(windows), invalid, len(moving))
+        self.assertGreaterEqual(dwell_s, c["min_dwell_s"], "too little dwelling seen")
+        self.assertEqual(invalid, 0, "the fused estimate went invalid while dwelling")
+        self.assertFalse(moving, "moving while dwelling: %s" % moving[:5])
 
     def check_replay(self, c, s):
         from composite_nav import _core
