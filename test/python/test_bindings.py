@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-_core = pytest.importorskip("composite_nav._core")
+from composite_nav import _core  # noqa: E402  (required: a run without the bindings fails)
 
 DEG = math.pi / 180.0
 

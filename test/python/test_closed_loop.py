@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-_core = pytest.importorskip("composite_nav._core")
-cl = pytest.importorskip("composite_nav.nav.closed_loop")
+from composite_nav import _core  # noqa: E402  (required: a run without the bindings fails)
+from composite_nav.nav import closed_loop as cl  # noqa: E402
 
 LENGTH = 5.0  # m of the first aisle
 FUSED_MAX = {"nominal": 0.02, "strong_light": 0.02, "waterlogged": 0.03, "mixed_house": 0.03}

@@ -13,8 +13,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)
 sys.path.insert(0, os.path.join(ROOT, "cfg"))
 import param_table  # noqa: E402
 
-_core = pytest.importorskip("composite_nav._core")
-pytest.importorskip("composite_nav.cfg")
+from composite_nav import _core  # noqa: E402  (required: a run without the bindings fails)
+import composite_nav.cfg  # noqa: E402,F401  (the generated reconfigure configs)
 from composite_nav.cfg import FusionConfig, LocalizerConfig, VisionConfig  # noqa: E402
 
 # table -> (generated config, bound struct, .cfg file, parameters the .cfg declares by hand for
