@@ -10,6 +10,8 @@ on a schedule (sim seconds from start):
                          out-of-order stamp, out-of-range reliability, invalid observation)
   ~duration   s          then exit
   ~cmd_in     [v, w, t_stop]  also publish cmd_vel_in (v, w) at 20 Hz until t_stop (wrapper mode)
+  ~laser_as_amcl  bool   publish the laser as amcl would (geometry_msgs/PoseWithCovarianceStamped
+                         on amcl_pose) instead of localizer_status
 
 The aisle: centre line y = 0 along +x, width ~aisle_width, left navigation line at
 y = w/2 - w/3; the robot starts at (~x0, ~y0, ~yaw0). Python 3.8-compatible.
@@ -17,7 +19,7 @@ y = w/2 - w/3; the robot starts at (~x0, ~y0, ~yaw0). Python 3.8-compatible.
 import math
 
 import rospy
-from geometry_msgs.msg import Twist
+from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
@@ -51,7 +53,9 @@ def main():
     pub_gt = rospy.Publisher("/ground_truth/odom", Odometry, queue_size=20)
     pub_odom = rospy.Publisher("odom", Odometry, queue_size=20)
     pub_obs = rospy.Publisher("aisle_observation", AisleObservation, queue_size=10)
-    pub_las = rospy.Publisher("localizer_status", LocalizerStatus, queue_size=10)
+    as_amcl = rospy.get_param("~laser_as_amcl", False)
+    pub_las = rospy.Publisher("amcl_pose", PoseWithCovarianceStamped, queue_size=10) if as_amcl else \
+        rospy.Publisher("localizer_status", LocalizerStatus, queue_size=10)
     rospy.Subscriber("cmd_vel", Twist, on_cmd, queue_size=5)
     cmd_in = rospy.get_param("~cmd_in", None)
     pub_cmd_in = rospy.Publisher("cmd_vel_in", Twist, queue_size=5)
@@ -106,6 +110,19 @@ def main():
         m.match_score = 0.9
         return m
 
+    def amcl(m):
+        """The same estimate as amcl publishes it: pose + the 6x6 covariance (x, y, yaw block)."""
+        a = PoseWithCovarianceStamped()
+        a.header = m.header
+        a.pose.pose.position.x, a.pose.pose.position.y = m.pose.x, m.pose.y
+        a.pose.pose.orientation.z, a.pose.pose.orientation.w = math.sin(m.pose.theta / 2), math.cos(m.pose.theta / 2)
+        cov = [0.0] * 36
+        for i, r in enumerate((0, 1, 5)):
+            for j, c in enumerate((0, 1, 5)):
+                cov[r * 6 + c] = m.covariance[i * 3 + j]
+        a.pose.covariance = cov
+        return a
+
     n = 0
     bad_done = False
     wall0 = time.time()
@@ -126,7 +143,7 @@ def main():
         if n % 3 == 0 and not (vcut[0] <= s < vcut[1]):
             pub_obs.publish(observation(t, x, y, yaw))
         if n % 4 == 0 and not (lcut[0] <= s < lcut[1]):
-            pub_las.publish(laser(t, x, y, yaw))
+            pub_las.publish(amcl(laser(t, x, y, yaw)) if as_amcl else laser(t, x, y, yaw))
         if cmd_in and n % 5 == 0 and s < cmd_in[2]:
             ci = Twist()
             ci.linear.x, ci.angular.z = cmd_in[0], cmd_in[1]
@@ -146,12 +163,12 @@ def main():
             pub_obs.publish(observation(t, x, y, yaw, valid=False))
             m = laser(t, x, y, yaw)
             m.pose.x = float("nan")
-            pub_las.publish(m)
+            pub_las.publish(amcl(m) if as_amcl else m)
             m = laser(t + 5.0, x, y, yaw)
-            pub_las.publish(m)
+            pub_las.publish(amcl(m) if as_amcl else m)
             m = laser(t, x, y, yaw)
             m.covariance = [float("inf")] + list(m.covariance[1:])
-            pub_las.publish(m)
+            pub_las.publish(amcl(m) if as_amcl else m)
             bad = Twist()
             bad.linear.x = float("nan")
             pub_cmd_in.publish(bad)
