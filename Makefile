@@ -10,7 +10,7 @@ export PATH := /usr/bin:$(PATH)
 export ROS_HOME := $(BUILD)/ros_home
 JOBS ?= 2
 
-.PHONY: setup build demo test bench clean
+.PHONY: setup build demo test sanitize bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -35,6 +35,10 @@ demo: build
 
 test: build
 	@bash scripts/run_tests.sh "$(BUILD)"
+
+# The gtests under AddressSanitizer + UBSan, in their own build tree (.ci/run runs it too).
+sanitize: setup
+	@bash scripts/run_sanitize.sh "$(ROOT)/build_sanitize"
 
 bench: build
 	@bash scripts/run_bench.sh "$(BUILD)"

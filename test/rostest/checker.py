@@ -38,6 +38,7 @@ Parameters (private):
                  what the fusion nodelet consumed and published, then replays it through the
                  bound core (composite_nav.nav.replay) and requires the same fused yaw and
                  command at every step, for every step, with no input missing
+    param:       {name, equals}: at the end, a parameter (e.g. a test node's result) has this value
     plugin:      {base (e.g. nav_core), package}: `rospack plugins --attrib=plugin <base>` lists
                  the package (what pluginlib, and so move_base, finds plugins by)
     rosout:      {max_errors (0), ignore: [substrings]}: messages of level ERROR or FATAL on
@@ -51,6 +52,24 @@ Parameters (private):
                   max_lateral, max_lateral_rmse (optional), along_from (0)}: the ground truth gets within along_tol (0.3) of
                  along_end before `by` (sim s), keeping |lateral error| <= max_lateral while
                  along_from <= along <= along_end
+    fields:      {topic, type (e.g. composite_nav/AisleObservation), windows: [{from, to, field, equals |
+                  contains | min/max (abs: compare |value|), min_fraction (1.0), min_messages (1)}]}: like
+                 `state` for any stamped message type, with numeric bounds and a message count
+    cmd_steps:   {topic (Twist), windows: [{from, to, max_dv, max_dw}]}: consecutive commands received in
+                 the window differ by at most max_dv / max_dw (an acceleration limit at the control rate)
+    diagnostics: {status (substring of the status name), at_least: {key: n}, equals: {key: text}}: judged
+                 on the last /diagnostics status of that name
+    log:         {lines: [[text, ...], ...], absent: [text, ...]}: the texts of each inner list appear
+                 together in one /rosout line; no /rosout line contains an `absent` text
+    reconfigure_reject: {server, at, bad: [{param: value, ...}, ...], then: {param: value}}: each `bad`
+                 update must come back with the values in force before it (a rejected change is not
+                 kept by the server); then `then` must be applied, with the `bad` parameters still at
+                 their earlier values
+    time_jump:   {topic, type, min_back (5 s), windows: [{from, to, min_messages (1), field, contains |
+                  equals | not_matches (regex), min_fraction (1.0)}]}: after /clock went back by at
+                 least min_back, among the messages received after that, timed by header stamp from
+                 the first /clock value after the jump
+    unique_stamps: {topic, type, from, to}: no two messages stamped in [from, to) share a stamp
 """
 import math
 import sys
@@ -182,7 +201,7 @@ class Checker(unittest.TestCase):
                     t = m.header.stamp.to_sec()
                     s["msgs"].append((t if t > 0 else rospy.get_rostime().to_sec(), m))
                 rospy.Subscriber(c["topic"], FusionState, on_state, queue_size=1000)
-            elif kind == "plugin":
+            elif kind in ("plugin", "param"):
                 pass  # checked at the end
             elif kind == "rosout":
                 from rosgraph_msgs.msg import Log
@@ -211,6 +230,46 @@ class Checker(unittest.TestCase):
                 rospy.Subscriber(c["fusion_topic"], FusionState, lambda m, s=s: s["msgs"].append(m), queue_size=10000)
             elif kind == "reach":
                 pass  # ground truth only
+            elif kind in ("fields", "unique_stamps"):
+                rospy.Subscriber(c["topic"], self._msg_class(c["type"]),
+                                 lambda m, s=s: s["msgs"].append((m.header.stamp.to_sec(), m)), queue_size=1000)
+            elif kind == "cmd_steps":
+                from geometry_msgs.msg import Twist
+                rospy.Subscriber(c["topic"], Twist,
+                                 lambda m, s=s: s["msgs"].append((rospy.get_rostime().to_sec(), m)), queue_size=1000)
+            elif kind == "diagnostics":
+                from diagnostic_msgs.msg import DiagnosticArray
+
+                def on_diag(m, s=s, c=c):
+                    for st in m.status:
+                        if c["status"] in st.name:
+                            s["last"] = {kv.key: kv.value for kv in st.values}
+                s["last"] = None
+                rospy.Subscriber("/diagnostics", DiagnosticArray, on_diag, queue_size=100)
+            elif kind == "log":
+                from rosgraph_msgs.msg import Log
+                rospy.Subscriber("/rosout", Log, lambda m, s=s: s["msgs"].append(m.msg), queue_size=1000)
+            elif kind == "reconfigure_reject":
+                s["done"] = False
+                s["results"] = []
+            elif kind == "time_jump":
+                from rosgraph_msgs.msg import Clock
+                s["jump"] = None
+                s["last_clock"] = None
+                s["lock"] = threading.Lock()
+
+                def on_clock(m, s=s, c=c):
+                    t = m.clock.to_sec()
+                    with s["lock"]:
+                        if s["jump"] is None and s["last_clock"] is not None and t < s["last_clock"] - c.get("min_back", 5.0):
+                            s["jump"] = (time.time(), t)
+                        s["last_clock"] = t
+
+                def on_msg(m, s=s):
+                    with s["lock"]:
+                        s["msgs"].append((time.time(), m.header.stamp.to_sec(), m))
+                rospy.Subscriber("/clock", Clock, on_clock, queue_size=1000)
+                rospy.Subscriber(c["topic"], self._msg_class(c["type"]), on_msg, queue_size=1000)
             else:
                 self.fail("unknown check kind %r" % kind)
             state.append(s)
@@ -232,6 +291,9 @@ class Checker(unittest.TestCase):
                         Client(c["server"], timeout=10).update_configuration({c["param"]: c["value"]})
                         s["done"] = True
                         s["t_set"] = now
+                    if c["kind"] == "reconfigure_reject" and not s["done"] and now - t_first >= c["at"]:
+                        self.run_reconfigure_reject(c, s)
+                        s["done"] = True
                 if now - t_first >= duration:
                     break
             time.sleep(0.05)
@@ -305,12 +367,28 @@ class Checker(unittest.TestCase):
                 self.check_reach(c, truth, line)
             elif kind == "replay":
                 self.check_replay(c, s)
+            elif kind == "fields":
+                self.check_fields(c, msgs, t_first)
+            elif kind == "cmd_steps":
+                self.check_cmd_steps(c, msgs, t_first)
+            elif kind == "diagnostics":
+                self.check_diagnostics(c, s)
+            elif kind == "log":
+                self.check_log(c, msgs)
+            elif kind == "reconfigure_reject":
+                self.check_reconfigure_reject(c, s)
+            elif kind == "time_jump":
+                self.check_time_jump(c, s)
+            elif kind == "unique_stamps":
+                self.check_unique_stamps(c, msgs, t_first)
             elif kind == "rosout":
                 bad = [m for m in msgs if not any(i in m for i in c.get("ignore", []))]
                 rospy.loginfo("rosout: %d error lines (%d ignored)", len(bad), len(msgs) - len(bad))
                 self.assertLessEqual(len(bad), c.get("max_errors", 0), "error lines: %s" % bad[:5])
             elif kind == "dwell":
                 self.check_dwell(c, s)
+            elif kind == "param":
+                self.assertEqual(rospy.get_param(c["name"], None), c["equals"], "parameter %s" % c["name"])
             elif kind == "plugin":
                 import subprocess
                 out = subprocess.run(["rospack", "plugins", "--attrib=plugin", c["base"]], capture_output=True,
@@ -446,6 +524,137 @@ class Checker(unittest.TestCase):
         self.assertLessEqual(worst, c["max_lateral"], "left the lateral bound")
         if "max_lateral_rmse" in c:
             self.assertLessEqual(rmse, c["max_lateral_rmse"], "lateral RMSE %.4f m" % rmse)
+
+    # ---------------------------------------------------------------- fault checks
+    @staticmethod
+    def _msg_class(typ):
+        import roslib.message
+        cls = roslib.message.get_message_class(typ)
+        if cls is None:
+            raise ValueError("unknown message type %r" % typ)
+        return cls
+
+    def _judge(self, w, vals, what):
+        """Fraction of `vals` meeting the window's condition, and a description of it."""
+        if "contains" in w:
+            ok = [w["contains"] in str(v) for v in vals]
+            cond = "contains %r" % w["contains"]
+        elif "equals" in w:
+            ok = [v == w["equals"] for v in vals]
+            cond = "== %r" % w["equals"]
+        elif "not_matches" in w:
+            import re
+            ok = [re.search(w["not_matches"], str(v)) is None for v in vals]
+            cond = "does not match %r" % w["not_matches"]
+        elif "min" in w or "max" in w:
+            lo, hi = w.get("min", -float("inf")), w.get("max", float("inf"))
+            xs = [abs(v) if w.get("abs") else v for v in vals]
+            ok = [lo <= x <= hi for x in xs]  # NaN fails
+            cond = "%sin [%s, %s]" % ("|value| " if w.get("abs") else "", lo, hi)
+        else:
+            return None, "count only"
+        return (sum(ok) / float(len(ok)) if ok else 0.0), cond
+
+    def _check_windows(self, c, sel_of, label):
+        for w in c["windows"]:
+            sel = sel_of(w)
+            self.assertGreaterEqual(len(sel), w.get("min_messages", 1), "%s [%.1f, %.1f): %d messages"
+                                    % (label, w["from"], w["to"], len(sel)))
+            if "field" not in w:
+                rospy.loginfo("%s [%.1f, %.1f): %d messages", label, w["from"], w["to"], len(sel))
+                continue
+            vals = [getattr(m, w["field"]) for m in sel]
+            frac, cond = self._judge(w, vals, label)
+            shown = sorted(set(map(str, vals)))[:5]
+            rospy.loginfo("%s [%.1f, %.1f): %d msgs, %s %s: %s (values %s)", label, w["from"], w["to"], len(vals),
+                          w["field"], cond, frac, shown)
+            if frac is not None:
+                self.assertGreaterEqual(frac, w.get("min_fraction", 1.0), "%s [%.1f, %.1f): %s %s fails: %s"
+                                        % (label, w["from"], w["to"], w["field"], cond, shown))
+
+    def check_fields(self, c, msgs, t_first):
+        self._check_windows(c, lambda w: self._window(msgs, t_first, w), "fields %s" % c["topic"])
+
+    def check_unique_stamps(self, c, msgs, t_first):
+        stamps = [t for (t, m) in msgs if c["from"] <= t - t_first < c["to"]]
+        dup = sorted({round(t - t_first, 6) for t in stamps if stamps.count(t) > 1})
+        rospy.loginfo("unique_stamps %s [%.1f, %.1f): %d messages, repeated stamps %s", c["topic"], c["from"],
+                      c["to"], len(stamps), dup)
+        self.assertTrue(stamps, "no %s messages in [%.1f, %.1f)" % (c["topic"], c["from"], c["to"]))
+        self.assertFalse(dup, "%s: stamps published more than once: %s" % (c["topic"], dup))
+
+    def check_cmd_steps(self, c, msgs, t_first):
+        for w in c["windows"]:
+            sel = self._window(msgs, t_first, w)
+            self.assertGreater(len(sel), 1, "cmd_steps %s: too few commands in [%.1f, %.1f)"
+                               % (c["topic"], w["from"], w["to"]))
+            dv = max(abs(b.linear.x - a.linear.x) for a, b in zip(sel, sel[1:]))
+            dw = max(abs(b.angular.z - a.angular.z) for a, b in zip(sel, sel[1:]))
+            rospy.loginfo("cmd_steps %s [%.1f, %.1f): %d msgs, largest step dv %s dw %s", c["topic"], w["from"],
+                          w["to"], len(sel), dv, dw)
+            if "max_dv" in w:
+                self.assertLessEqual(dv, w["max_dv"], "v jumps by %s in [%.1f, %.1f)" % (dv, w["from"], w["to"]))
+            if "max_dw" in w:
+                self.assertLessEqual(dw, w["max_dw"], "w jumps by %s in [%.1f, %.1f)" % (dw, w["from"], w["to"]))
+
+    def check_diagnostics(self, c, s):
+        last = s["last"]
+        self.assertIsNotNone(last, "no diagnostics status named like %r" % c["status"])
+        rospy.loginfo("diagnostics %s: %s", c["status"], last)
+        for key, n in c.get("at_least", {}).items():
+            self.assertIn(key, last, "diagnostics %s: no key %r (keys %s)" % (c["status"], key, sorted(last)))
+            self.assertGreaterEqual(float(last[key]), n, "diagnostics %s: %s = %s < %s"
+                                    % (c["status"], key, last[key], n))
+        for key, v in c.get("equals", {}).items():
+            self.assertEqual(last.get(key), str(v), "diagnostics %s: %s" % (c["status"], key))
+
+    def check_log(self, c, msgs):
+        for texts in c.get("lines", []):
+            hit = [m for m in msgs if all(t in m for t in texts)]
+            rospy.loginfo("log %s: %s", texts, hit[:1])
+            self.assertTrue(hit, "no /rosout line contains all of %s" % texts)
+        for text in c.get("absent", []):
+            hit = [m for m in msgs if text in m]
+            self.assertFalse(hit, "/rosout has %r: %s" % (text, hit[:1]))
+
+    def run_reconfigure_reject(self, c, s):
+        from dynamic_reconfigure.client import Client
+        client = Client(c["server"], timeout=10)
+        before = client.get_configuration(timeout=10)
+        for bad in c["bad"]:
+            try:
+                got = client.update_configuration(bad)
+                s["results"].append(("bad", bad, {k: before[k] for k in bad}, {k: got.get(k) for k in bad}, None))
+            except Exception as e:  # a server whose callback throws fails the service call
+                s["results"].append(("bad", bad, None, None, repr(e)))
+        try:
+            got = client.update_configuration(c["then"])
+            keys = set(c["then"]) | {k for bad in c["bad"] for k in bad}
+            want = dict({k: before[k] for bad in c["bad"] for k in bad}, **c["then"])
+            s["results"].append(("then", c["then"], want, {k: got.get(k) for k in keys}, None))
+        except Exception as e:
+            s["results"].append(("then", c["then"], None, None, repr(e)))
+
+    def check_reconfigure_reject(self, c, s):
+        self.assertTrue(s["done"], "reconfigure_reject was never run")
+        for step, sent, want, got, err in s["results"]:
+            rospy.loginfo("reconfigure_reject %s %s: sent %s, want %s, got %s, error %s", c["server"], step, sent,
+                          want, got, err)
+            self.assertIsNone(err, "%s: update %s failed: %s" % (c["server"], sent, err))
+            for k, v in want.items():
+                g = got[k]
+                same = (g == v) or (isinstance(v, float) and isinstance(g, float) and abs(g - v) <= 1e-9 * max(1.0, abs(v)))
+                self.assertTrue(same, "%s after %s update %s: %s = %r, want %r" % (c["server"], step, sent, k, g, v))
+
+    def check_time_jump(self, c, s):
+        with s["lock"]:
+            jump, msgs = s["jump"], list(s["msgs"])
+        self.assertIsNotNone(jump, "/clock never went back by %s s" % c.get("min_back", 5.0))
+        wall, t_new = jump
+        after = [(t, m) for (rx, t, m) in msgs if rx > wall]
+        rospy.loginfo("time_jump: /clock went back to %.3f; %d %s messages after", t_new, len(after), c["topic"])
+        self._check_windows(c, lambda w: [m for (t, m) in after if w["from"] <= t - t_new < w["to"]],
+                            "time_jump %s" % c["topic"])
 
 
 if __name__ == "__main__":
