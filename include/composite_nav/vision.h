@@ -58,8 +58,13 @@ struct VisionParams {
 #include "composite_nav/params/struct_body.h"
   /** Every field within its table range, plus the relations between fields (roi_top <
    *  roi_bottom, the min/max pairs ordered, blur_kernel odd, the bird's-eye view at most
-   *  4000 px a side). Throws std::invalid_argument naming the first bad field. */
+   *  4000 px a side and kMaxBevPixels in all: what a config may cost per frame). Throws
+   *  std::invalid_argument naming the first bad field. */
   void validate() const;
+  /** Largest bird's-eye view validate() accepts, px. The cost scales with the area: 3975 x
+   *  4000 px were seen to cost 0.2 s a frame, so by area this allows about 13 ms; the
+   *  default view is 135 x 150 px. */
+  static constexpr long long kMaxBevPixels = 1000000;
 };
 
 /** Per-stage wall time of the last process() call, ms (for the benchmark). `undistort` is

@@ -132,6 +132,19 @@ void VisionParams::validate() const {
   require(bev_x_min < bev_x_max, "need bev_x_min < bev_x_max");
   require((bev_x_max - bev_x_min) / bev_resolution <= 4000 && 2 * bev_y_half / bev_resolution <= 4000,
           "bird's-eye view larger than 4000 px: raise bev_resolution");
+  // The bird's-eye view is warped and scanned on every frame: its area is what a config may
+  // cost (3975 x 4000 px, a valid config by the side limit, took 0.2 s a frame). The sizes
+  // are the ones process() builds.
+  {
+    const long long cols = std::llround(2 * bev_y_half / bev_resolution);
+    const long long rows = std::llround((bev_x_max - bev_x_min) / bev_resolution);
+    if (rows * cols > kMaxBevPixels) {
+      std::ostringstream os;
+      os << "bird's-eye view of " << rows << " x " << cols << " = " << rows * cols << " px is more than "
+         << kMaxBevPixels << " px (its per-frame cost): raise bev_resolution or shrink the view";
+      throw std::invalid_argument(os.str());
+    }
+  }
   require(d_min < d_max, "need d_min < d_max");
   require(residual_min_px < residual_max_px, "need residual_min_px < residual_max_px");
 }

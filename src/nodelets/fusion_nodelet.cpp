@@ -3,6 +3,8 @@
 // composite_nav::Navigator, fed through the same input functions as the Python closed loop
 // (navigator_inputs.h); this file maps the config, converts and checks messages, steps the
 // core on a ROS-time timer (so it works with /clock) under one mutex, and publishes.
+// Hostile input (doc/FUSION.md, "Bad input and faults") is refused here, before the core
+// sees it: every refusal is counted per cause and logged once per cause per 5 s.
 #include <composite_nav/AisleObservation.h>
 #include <composite_nav/FusionConfig.h>
 #include <composite_nav/FusionState.h>
@@ -16,10 +18,12 @@
 #include <pluginlib/class_list_macros.hpp>
 #include <ros/ros.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <memory>
 #include <mutex>
+#include <sstream>
 
 #include "composite_nav/navigation.h"
 #include "composite_nav/navigator_inputs.h"
@@ -52,10 +56,24 @@ const char* phaseName(NavPhase p) {
 
 bool finite(double x) { return std::isfinite(x); }
 
-// Stamps more than this ahead of ros::Time::now() are rejected (clock skew between
-// machines stays well below it; a bag replayed without --clock does not).
-constexpr double kFutureTolerance = 0.2;  // s
-constexpr double kCmdInTimeout = 0.5;     // s, wrapper mode: older cmd_vel_in -> zero
+template <class... T>
+std::string str(const T&... parts) {
+  std::ostringstream os;
+  (os << ... << parts);
+  return os.str();
+}
+
+// One step towards `target` by at most `max_step`.
+double approach(double current, double target, double max_step) {
+  return current + std::clamp(target - current, -max_step, max_step);
+}
+
+constexpr double kCmdInTimeout = 0.5;  // s, wrapper mode: older cmd_vel_in -> zero
+constexpr double kLogPeriod = 5.0;     // s, one log line per cause per period
+// Odometry yaw rates beyond ~max_odom_rate are not a robot's: dropped, not fused. The
+// default leaves a few rad/s above max_vel_theta's default (1 rad/s) for slip and pushes.
+constexpr double kDefaultMaxOdomRate = 4.0;  // rad/s
+constexpr double kMaxOdomRateLimit = 100.0;  // rad/s, the largest ~max_odom_rate accepted
 }  // namespace
 
 class FusionNodelet : public nodelet::Nodelet {
@@ -81,16 +99,24 @@ class FusionNodelet : public nodelet::Nodelet {
     }
     NODELET_INFO("fusion: %s variant, route of %zu legs (%zu after expanding transits)", variant.c_str(), route.size(),
                  navigator_->route().size());
+    pnh.param("max_odom_rate", max_odom_rate_, kDefaultMaxOdomRate);
+    if (!(max_odom_rate_ > 0 && max_odom_rate_ <= kMaxOdomRateLimit)) {
+      NODELET_FATAL("fusion: ~max_odom_rate = %g must be a finite number in (0, %g] rad/s", max_odom_rate_,
+                    kMaxOdomRateLimit);
+      throw std::invalid_argument("~max_odom_rate");
+    }
 
     cmd_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 5);
     state_pub_ = nh.advertise<FusionState>("fusion", 10);
 
     diag_.setHardwareID("composite_nav_fusion");
     diag_.add("fusion", this, &FusionNodelet::diagnose);
-    diag_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { diag_.update(); });
+    // force_update: update() waits for ROS time to pass its last publication plus the period,
+    // which after a jump back of the clock is seconds to minutes away.
+    diag_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { diag_.force_update(); });
 
     // The reconfigure callback runs once here with the ~parameters (or the .cfg defaults)
-    // and creates the control timer.
+    // and creates the control timer; if it rejects them the nodelet does not start.
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<FusionConfig>>(reconfigure_mutex_, pnh);
     reconfigure_->setCallback([this](FusionConfig& c, uint32_t level) { onReconfigure(c, level); });
 
@@ -110,15 +136,39 @@ class FusionNodelet : public nodelet::Nodelet {
     cmd_in_sub_ = nh.subscribe("cmd_vel_in", 5, &FusionNodelet::onCmdIn, this, ros::TransportHints().tcpNoDelay());
   }
 
+  // The node's own rules on a config: every double finite and in its .cfg range (the server
+  // lets NaN through), and odometry allowed to report the turn rate the robot is asked for.
+  std::string configProblem(const FusionConfig& c) const {
+    const ros_conv::InputProblem d = ros_conv::checkConfigDoubles(c);
+    if (!d.ok()) return d.detail;
+    if (!(c.max_vel_theta < max_odom_rate_))
+      return str("max_vel_theta = ", c.max_vel_theta, " must be below ~max_odom_rate = ", max_odom_rate_,
+                 " (odometry beyond max_odom_rate is dropped as unphysical)");
+    return "";
+  }
+
   void onReconfigure(FusionConfig& config, uint32_t /*level*/) {
     std::lock_guard<std::mutex> lock(mutex_);
-    try {
-      const NavigationParams p = paramsFromConfig(config);
-      navigator_->setParams(p);  // validates; throws on a bad combination
-    } catch (const std::exception& e) {
-      // Rejected, not clamped: the previous parameters stay in force.
-      NODELET_ERROR("fusion reconfigure rejected, keeping previous parameters: %s", e.what());
+    std::string problem = configProblem(config);
+    if (problem.empty()) {
+      try {
+        navigator_->setParams(paramsFromConfig(config));  // validates; throws leaving the old params
+      } catch (const std::exception& e) {
+        problem = e.what();
+      }
+    }
+    if (!problem.empty()) {
       ++rejected_;
+      if (!have_config_) {
+        // At start-up there is nothing in force to fall back on but the defaults, which would
+        // silently drop what the launch file asked for (wrapper_mode, speeds).
+        NODELET_FATAL("fusion: the initial parameters are rejected, not starting: %s", problem.c_str());
+        throw std::invalid_argument(problem);
+      }
+      // Rejected, not clamped: the parameters in force stay, and writing them back into
+      // `config` makes the server report and keep them, so the next change starts from them.
+      NODELET_ERROR("fusion reconfigure rejected, keeping the parameters in force: %s", problem.c_str());
+      config = config_;
       return;
     }
     if (wrapper_mode_ != config.wrapper_mode)
@@ -126,34 +176,67 @@ class FusionNodelet : public nodelet::Nodelet {
     wrapper_mode_ = config.wrapper_mode;
     step_on_input_ = config.step_on_input;
     if (config.control_rate != control_rate_ || !timer_.isValid()) {
-      control_rate_ = config.control_rate;
+      control_rate_ = config.control_rate;  // finite and in [1, 200]: configProblem
       timer_ = getNodeHandle().createTimer(ros::Duration(1.0 / control_rate_), &FusionNodelet::onTimer, this);
     }
+    config_ = config;
+    have_config_ = true;
     ++reconfigure_count_;
   }
 
-  // ---- inputs -------------------------------------------------------------------
-  // Checks shared by both sources: returns an empty string when the stamp is usable.
-  std::string checkStamp(const ros::Time& stamp, const ros::Time& last, double now) const {
-    if (stamp.isZero()) return "zero stamp";
-    if (stamp.toSec() > now + kFutureTolerance) return "stamp " + std::to_string(stamp.toSec()) + " is in the future (now " + std::to_string(now) + ")";
-    if (!last.isZero() && stamp < last)
-      return "stamp " + std::to_string(stamp.toSec()) + " is older than the last one " + std::to_string(last.toSec());
-    return "";
+  // ---- time and refusals ----------------------------------------------------------
+  // Called with mutex_ held, first thing in every callback: ROS time now, after handling a
+  // jump back of the clock.
+  double rosNow() {
+    const double now = ros::Time::now().toSec();
+    const double back = clock_.update(now);
+    if (back > 0) resetTime(back);
+    return now;
   }
 
+  // Called with mutex_ held. After ROS time went back (a bag loop, a simulator restart) every
+  // stamp and receive time seen lies in the future: forget them all (as tf2 clears its
+  // buffer), so new messages are not "older than the last" and no age comes out negative,
+  // and restart the route, whose progress belongs to the old timeline.
+  void resetTime(double back) {
+    NODELET_WARN("fusion: ROS time jumped back by %.3f s (bag loop or clock reset): restarting the route, "
+                 "forgetting the last stamps and receive times",
+                 back);
+    navigator_->setRoute(navigator_->route());
+    navigator_->setVision(VisionInput{});
+    navigator_->setLaser(LaserInput{});
+    navigator_->setYawRate(0.0);
+    vision_gate_.reset();
+    laser_gate_.reset();
+    last_vision_rx_ = last_laser_rx_ = last_odom_rx_ = last_cmd_in_rx_ = -1;
+    last_step_ = 0;
+    cmd_in_v_ = cmd_in_w_ = 0;
+    wrapper_active_ = false;
+    ++time_jumps_;
+  }
+
+  // Called with mutex_ held: counts a refused message under "<topic>: <cause>" and logs it
+  // unless that cause was logged in the last kLogPeriod s (distinct causes are each logged).
+  void drop(const char* topic, const ros::Subscriber& sub, const ros_conv::InputProblem& p) {
+    const auto n = drops_.add(std::string(topic) + ": " + p.cause, ros::WallTime::now().toSec());
+    if (n.log)
+      NODELET_ERROR("dropping %s on %s: %s (%lu so far)", topic, sub.getTopic().c_str(), p.text().c_str(),
+                    static_cast<unsigned long>(n.count));
+  }
+
+  // ---- inputs -------------------------------------------------------------------
   void onVision(const AisleObservationConstPtr& msg) {
     const ros::WallTime rx = ros::WallTime::now();  // for the latency debug log only
     std::lock_guard<std::mutex> lock(mutex_);
-    const double now = ros::Time::now().toSec();
-    std::string problem = checkStamp(msg->header.stamp, last_vision_stamp_, now);
-    if (problem.empty()) problem = ros_conv::checkObservation(*msg);
-    if (!problem.empty()) {
-      NODELET_ERROR_THROTTLE(5, "dropping aisle_observation: %s", problem.c_str());
+    const double now = rosNow();
+    ros_conv::InputProblem problem = vision_gate_.check(msg->header.stamp, now);
+    if (problem.ok()) problem = ros_conv::checkObservation(*msg);
+    if (!problem.ok()) {
+      drop("aisle_observation", vision_sub_, problem);
       ++vision_dropped_;
       return;
     }
-    last_vision_stamp_ = msg->header.stamp;
+    vision_gate_.accept(msg->header.stamp);
     last_vision_rx_ = now;
     ++vision_count_;
     YawMode yaw_mode = YawMode::LookAhead;
@@ -163,7 +246,8 @@ class FusionNodelet : public nodelet::Nodelet {
     const VisionInput in = visionInput(r, msg->header.stamp.toSec(), yaw_mode);
     if (!msg->valid) {
       ++vision_invalid_;
-      NODELET_WARN_THROTTLE(5, "aisle_observation invalid (%s): vision not used", msg->reason.c_str());
+      if (invalid_.add("aisle_observation: " + msg->reason, rx.toSec()).log)
+        NODELET_WARN("aisle_observation invalid (%s): vision not used", msg->reason.c_str());
     }
     navigator_->setVision(in);
     if (step_on_input_) {
@@ -175,37 +259,34 @@ class FusionNodelet : public nodelet::Nodelet {
   void onLaser(const LocalizerStatusConstPtr& msg) {
     const ros::WallTime rx = ros::WallTime::now();  // for the latency debug log only
     std::lock_guard<std::mutex> lock(mutex_);
+    const double now = rosNow();
     if (!msg->valid) {
       ++laser_invalid_;
-      NODELET_WARN_THROTTLE(5, "localizer_status invalid (%s): laser not used", msg->reason.c_str());
+      if (invalid_.add("localizer_status: " + msg->reason, rx.toSec()).log)
+        NODELET_WARN("localizer_status invalid (%s): laser not used", msg->reason.c_str());
     }
-    useLaser(ros_conv::fromMsg(*msg), msg->header.stamp, ros_conv::checkStatus(*msg), "localizer_status", rx);
+    useLaser(ros_conv::fromMsg(*msg), msg->header.stamp, ros_conv::checkStatus(*msg), "localizer_status", rx, now);
   }
 
   void onAmclPose(const geometry_msgs::PoseWithCovarianceStampedConstPtr& msg) {
     const ros::WallTime rx = ros::WallTime::now();
     std::lock_guard<std::mutex> lock(mutex_);
-    std::string problem;
-    for (double c : msg->pose.covariance)
-      if (!finite(c)) problem = "non-finite covariance";
-    const LocalizerEstimate e = ros_conv::fromAmclPose(*msg);
-    if (!finite(e.pose.x) || !finite(e.pose.y) || !finite(e.pose.yaw)) problem = "non-finite pose";
-    if (problem.empty() && (e.covariance(0, 0) < 0 || e.covariance(1, 1) < 0)) problem = "negative variance";
-    useLaser(e, msg->header.stamp, problem, "amcl_pose", rx);
+    const double now = rosNow();
+    useLaser(ros_conv::fromAmclPose(*msg), msg->header.stamp, ros_conv::checkAmclPose(*msg), "amcl_pose", rx, now);
   }
 
-  // Called with mutex_ held: one path for both laser sources.
-  void useLaser(const LocalizerEstimate& e, const ros::Time& stamp, std::string problem, const char* topic,
-                const ros::WallTime& rx) {
-    const double now = ros::Time::now().toSec();
-    const std::string stamp_problem = checkStamp(stamp, last_laser_stamp_, now);
-    if (!stamp_problem.empty()) problem = stamp_problem;
-    if (!problem.empty()) {
-      NODELET_ERROR_THROTTLE(5, "dropping %s: %s", topic, problem.c_str());
+  // Called with mutex_ held: one path for both laser sources. A stamp problem is reported
+  // before a content problem.
+  void useLaser(const LocalizerEstimate& e, const ros::Time& stamp, ros_conv::InputProblem problem, const char* topic,
+                const ros::WallTime& rx, double now) {
+    const ros_conv::InputProblem stamp_problem = laser_gate_.check(stamp, now);
+    if (!stamp_problem.ok()) problem = stamp_problem;
+    if (!problem.ok()) {
+      drop(topic, laser_sub_, problem);
       ++laser_dropped_;
       return;
     }
-    last_laser_stamp_ = stamp;
+    laser_gate_.accept(stamp);
     last_laser_rx_ = now;
     ++laser_count_;
     navigator_->setLaser(laserInput(e));
@@ -218,25 +299,37 @@ class FusionNodelet : public nodelet::Nodelet {
   void onOdom(const nav_msgs::OdometryConstPtr& msg) {
     const double w = msg->twist.twist.angular.z;
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!finite(w)) {
-      NODELET_ERROR_THROTTLE(5, "dropping odom: non-finite angular velocity");
+    const double now = rosNow();
+    // The odometry rate predicts the fused yaw between samples: 50 rad/s, finite, turned a
+    // fused yaw of two sources saying 0 into 3 rad.
+    ros_conv::InputProblem problem;
+    if (!finite(w))
+      problem = {"non-finite angular velocity", ""};
+    else if (std::abs(w) > max_odom_rate_)
+      problem = {"angular velocity beyond max_odom_rate",
+                 str("angular.z = ", w, " rad/s, ~max_odom_rate = ", max_odom_rate_, " rad/s")};
+    if (!problem.ok()) {
+      drop("odom", odom_sub_, problem);
       ++odom_dropped_;
       return;
     }
-    last_odom_rx_ = ros::Time::now().toSec();
+    last_odom_rx_ = now;
     navigator_->setYawRate(w);
   }
 
   void onCmdIn(const geometry_msgs::TwistConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
+    const double now = rosNow();
     if (!finite(msg->linear.x) || !finite(msg->angular.z)) {
-      NODELET_ERROR_THROTTLE(5, "dropping cmd_vel_in: non-finite velocity");
+      drop("cmd_vel_in", cmd_in_sub_, {"non-finite velocity", str("linear.x = ", msg->linear.x, ", angular.z = ",
+                                                                   msg->angular.z)});
       ++cmd_in_dropped_;
       return;
     }
+    // Stored as sent; bounded when published (the limits may change in between).
     cmd_in_v_ = msg->linear.x;
     cmd_in_w_ = msg->angular.z;
-    last_cmd_in_rx_ = ros::Time::now().toSec();
+    last_cmd_in_rx_ = now;
   }
 
   // Off by default (a disabled debug log costs one branch). test/bench/bench_latency.py
@@ -250,7 +343,7 @@ class FusionNodelet : public nodelet::Nodelet {
   // ---- control ------------------------------------------------------------------
   void onTimer(const ros::TimerEvent&) {
     std::lock_guard<std::mutex> lock(mutex_);
-    const double now = ros::Time::now().toSec();
+    const double now = rosNow();
     // With step_on_input the inputs drive the loop; the timer only keeps it going (and
     // ramps down) when they stop.
     if (step_on_input_ && last_step_ > 0 && now - last_step_ < 0.9 / control_rate_) return;
@@ -260,15 +353,8 @@ class FusionNodelet : public nodelet::Nodelet {
   // Called with mutex_ held. Steps the core even without new messages: that is what
   // makes stale sources ramp the robot down.
   void stepAndPublish(double now) {
-    if (last_step_ > 0 && now < last_step_ - 1e-6) {
-      NODELET_WARN("fusion: time jumped back by %.3f s (bag loop or clock reset): restarting the route",
-                   last_step_ - now);
-      navigator_->setRoute(navigator_->route());
-      navigator_->setVision(VisionInput{});
-      navigator_->setLaser(LaserInput{});
-      last_vision_stamp_ = last_laser_stamp_ = ros::Time();
-      last_step_ = 0;
-    }
+    // Any step back restarts (a jump of more than kTimeJumpBack was already handled by rosNow).
+    if (last_step_ > 0 && now < last_step_ - 1e-6) resetTime(last_step_ - now);
     const double dt = last_step_ > 0 ? std::min(now - last_step_, 0.5) : 1.0 / control_rate_;
     last_step_ = now;
     // Odometry older than the staleness limit predicts nothing.
@@ -279,22 +365,49 @@ class FusionNodelet : public nodelet::Nodelet {
     std::string reason = std::string(phaseName(out.phase)) + ": " + out.reason;
     if (out.phase == NavPhase::Stopping) {
       // Say which source is missing and for how long (the core only says that none is usable).
-      char buf[96];
-      auto age = [&](double rx) { return rx > 0 ? now - rx : -1.0; };
-      std::snprintf(buf, sizeof buf, " (vision last %.1f s ago, laser last %.1f s ago; -1 = never)",
-                    age(last_vision_rx_), age(last_laser_rx_));
-      reason += buf;
+      // "never": not since the start or since ROS time last jumped back.
+      auto age = [&](double rx) {
+        if (rx < 0) return std::string("never");
+        char buf[48];
+        std::snprintf(buf, sizeof buf, "last %.1f s ago", now - rx);
+        return std::string(buf);
+      };
+      reason += " (vision " + age(last_vision_rx_) + ", laser " + age(last_laser_rx_) + ")";
     }
     if (wrapper_mode_) {
-      if (now - last_cmd_in_rx_ > kCmdInTimeout) {
+      if (last_cmd_in_rx_ < 0 || now - last_cmd_in_rx_ > kCmdInTimeout) {
+        // The upstream planner is gone: a stop, at once.
         v = w = 0.0;
+        wrapper_active_ = false;
         reason = "wrapper: cmd_vel_in stale, publishing zero";
       } else {
-        correctCommand(cmd_in_v_, cmd_in_w_, out.yaw_fused, out.fused_valid, navigator_->params(), &v, &w);
-        reason = out.fused_valid ? "wrapper: corrected by the fused yaw"
-                                 : "wrapper: no fused yaw, passing cmd_vel_in through (" + out.reason + ")";
+        // What the planner asks is first bounded to the robot's limits (1e308 would overflow
+        // the correction), then corrected, then rate-limited from the last published command.
+        // A planner's session begins with its first command (bounded, not ramped from the
+        // stop) and ends with the stop above; in between every change is rate-limited, so a
+        // hostile reversal (0.4 -> -50 m/s) takes the deceleration the robot has.
+        const NavigationParams& p = navigator_->params();
+        const double v_in = std::clamp(cmd_in_v_, -p.max_vel_x, p.max_vel_x);
+        const double w_in = std::clamp(cmd_in_w_, -p.max_vel_theta, p.max_vel_theta);
+        double v_target = 0, w_target = 0;
+        correctCommand(v_in, w_in, out.yaw_fused, out.fused_valid, p, &v_target, &w_target);
+        v_target = std::clamp(v_target, -p.max_vel_x, p.max_vel_x);
+        w_target = std::clamp(w_target, -p.max_vel_theta, p.max_vel_theta);
+        if (!wrapper_active_ && last_cmd_v_ == 0.0 && last_cmd_w_ == 0.0) {
+          v = v_target;
+          w = w_target;
+        } else {
+          v = approach(last_cmd_v_, v_target, p.acc_lim_x * dt);
+          w = approach(last_cmd_w_, w_target, p.acc_lim_theta * dt);
+        }
+        wrapper_active_ = true;
+        reason = out.fused_valid
+                     ? "wrapper: corrected by the fused yaw"
+                     : "wrapper: no fused yaw, passing cmd_vel_in through within the limits (" + out.reason + ")";
       }
     }
+    last_cmd_v_ = v;
+    last_cmd_w_ = w;
     last_out_ = out;
     last_reason_ = reason;
     const double yaw_rate_used = navigator_->yawRate();
@@ -332,8 +445,8 @@ class FusionNodelet : public nodelet::Nodelet {
     st->now = now;
     st->dt = dt;
     st->yaw_rate = yaw_rate_used;
-    st->vision_stamp = last_vision_stamp_;
-    st->laser_stamp = last_laser_stamp_;
+    st->vision_stamp = vision_gate_.last();
+    st->laser_stamp = laser_gate_.last();
     state_pub_.publish(st);
   }
 
@@ -374,21 +487,31 @@ class FusionNodelet : public nodelet::Nodelet {
     stat.add("control steps", steps_);
     stat.add("reconfigures applied", reconfigure_count_);
     stat.add("reconfigures rejected", rejected_);
+    stat.add("max_odom_rate (rad/s)", max_odom_rate_);
+    stat.add("time jumps back", time_jumps_);
+    for (const auto& kv : drops_.counts()) stat.add("dropped " + kv.first, kv.second);
   }
 
   std::mutex mutex_;  // guards navigator_, the inputs and the counters
   boost::recursive_mutex reconfigure_mutex_;
   std::unique_ptr<Navigator> navigator_;
+  FusionConfig config_;  // the last accepted configuration (valid once have_config_)
+  bool have_config_ = false;
   bool wrapper_mode_ = false, step_on_input_ = false;
   double control_rate_ = 0.0;
-  ros::Time last_vision_stamp_, last_laser_stamp_;
+  double max_odom_rate_ = kDefaultMaxOdomRate;
+  ros_conv::StampGate vision_gate_, laser_gate_;
+  ros_conv::ClockWatch clock_;
+  ros_conv::CauseCounter drops_{kLogPeriod}, invalid_{kLogPeriod};
   double last_vision_rx_ = -1, last_laser_rx_ = -1, last_odom_rx_ = -1, last_cmd_in_rx_ = -1, last_step_ = 0;
   double cmd_in_v_ = 0, cmd_in_w_ = 0;
+  double last_cmd_v_ = 0, last_cmd_w_ = 0;  // the last published command
+  bool wrapper_active_ = false;             // wrapper mode with a fresh cmd_vel_in last step
   NavOutput last_out_;
   std::string last_reason_ = "none";
   uint64_t vision_count_ = 0, vision_invalid_ = 0, vision_dropped_ = 0, laser_count_ = 0, laser_invalid_ = 0,
            laser_dropped_ = 0, odom_dropped_ = 0, cmd_in_dropped_ = 0, steps_ = 0, reconfigure_count_ = 0,
-           rejected_ = 0;
+           rejected_ = 0, time_jumps_ = 0;
 
   ros::Publisher cmd_pub_, state_pub_;
   ros::Subscriber vision_sub_, laser_sub_, odom_sub_, cmd_in_sub_;

@@ -1,6 +1,8 @@
 // Vision nodelet: image + camera_info in, composite_nav/AisleObservation out, debug
 // overlay only while someone subscribes. All work is in composite_nav::VisionPipeline;
-// this file converts messages, checks input, and guards the pipeline with a mutex.
+// this file converts messages, checks input, and guards the pipeline with a mutex. Hostile
+// input (doc/VISION.md, "Bad input and faults") is refused here: every refusal is counted
+// per cause and logged once per cause per 5 s.
 #include <composite_nav/AisleObservation.h>
 #include <composite_nav/VisionConfig.h>
 #include <cv_bridge/cv_bridge.h>
@@ -28,6 +30,8 @@ namespace {
 // The one mapping from the reconfigure config (cfg/Vision.cfg, generated from
 // params/vision.def) to the core struct.
 VisionParams paramsFromConfig(const VisionConfig& c) { return ros_conv::paramsFromConfig<VisionParams>(c); }
+
+constexpr double kLogPeriod = 5.0;  // s, one log line per cause per period
 
 void mountingFromConfig(const VisionConfig& c, CameraModel* cam) {
   cam->cam_x = c.cam_x;
@@ -72,8 +76,13 @@ class VisionNodelet : public nodelet::Nodelet {
 
     diag_.setHardwareID("composite_nav_vision");
     diag_.add("vision", this, &VisionNodelet::diagnose);
-    diag_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { diag_.update(); });
+    // force_update: update() waits for ROS time to pass its last publication plus the period,
+    // which after a jump back of the clock is seconds to minutes away.
+    diag_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { diag_.force_update(); });
 
+    // Rejected initial parameters leave these (the .cfg defaults, which VisionParams{} and the
+    // camera's mounting defaults equal) in force, and the server reports them.
+    config_ = VisionConfig::__getDefault__();
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<VisionConfig>>(reconfigure_mutex_, pnh);
     reconfigure_->setCallback([this](VisionConfig& c, uint32_t level) { onReconfigure(c, level); });
 
@@ -84,19 +93,61 @@ class VisionNodelet : public nodelet::Nodelet {
   void onReconfigure(VisionConfig& config, uint32_t /*level*/) {
     std::lock_guard<std::mutex> lock(mutex_);
     try {
+      // The server lets NaN through its range clamp: name the field here (the mounting's
+      // doubles are the node's, not VisionParams').
+      const ros_conv::InputProblem d = ros_conv::checkConfigDoubles(config);
+      if (!d.ok()) throw std::invalid_argument(d.detail);
       const VisionParams p = paramsFromConfig(config);
+      p.validate();
       CameraModel cam = camera_;
       mountingFromConfig(config, &cam);
       cam.validate();
+      // setCamera can still refuse (a singular homography): try it on a copy first, so a
+      // rejection leaves the pipeline as it was.
+      VisionPipeline trial(p, cam);
+      (void)trial;
       pipeline_->setParams(p);
       camera_ = cam;
       use_mounting_ = config.use_mounting;
       applyCamera();
+      config_ = config;
       ++reconfigure_count_;
     } catch (const std::exception& e) {
-      // Rejected, not clamped: the previous parameters stay in force.
-      NODELET_ERROR("vision reconfigure rejected, keeping previous parameters: %s", e.what());
+      // Rejected, not clamped: the parameters in force stay, and writing them back into
+      // `config` makes the server report and keep them, so the next change starts from them.
+      NODELET_ERROR("vision reconfigure rejected, keeping the parameters in force: %s", e.what());
+      ++rejected_;
+      config = config_;
     }
+  }
+
+  // ---- time and refusals ----------------------------------------------------------
+  // Called with mutex_ held, first thing in every callback: ROS time now, after handling a
+  // jump back of the clock (a bag loop, a simulator restart): the last stamp then lies in
+  // the future and every new frame would be "older than the last" until time caught up.
+  double rosNow() {
+    const double now = ros::Time::now().toSec();
+    const double back = clock_.update(now);
+    if (back > 0) {
+      NODELET_WARN("vision: ROS time jumped back by %.3f s (bag loop or clock reset): forgetting the last stamp", back);
+      gate_.reset();
+      ++time_jumps_;
+    }
+    return now;
+  }
+
+  // Called with mutex_ held: counts a refused message under "<topic>: <cause>" and logs it
+  // unless that cause was logged in the last kLogPeriod s (distinct causes are each logged).
+  // `expected`: a start-up race (frames before the first camera_info), a warning.
+  void drop(const char* topic, const std::string& resolved, const ros_conv::InputProblem& p, bool expected = false) {
+    const auto n = drops_.add(std::string(topic) + ": " + p.cause, ros::WallTime::now().toSec());
+    if (!n.log) return;
+    if (expected)
+      NODELET_WARN("dropping %s on %s: %s (%lu so far)", topic, resolved.c_str(), p.text().c_str(),
+                   static_cast<unsigned long>(n.count));
+    else
+      NODELET_ERROR("dropping %s on %s: %s (%lu so far)", topic, resolved.c_str(), p.text().c_str(),
+                    static_cast<unsigned long>(n.count));
   }
 
   // Called with mutex_ held.
@@ -111,13 +162,14 @@ class VisionNodelet : public nodelet::Nodelet {
   }
 
   void onCameraInfo(const sensor_msgs::CameraInfoConstPtr& msg) {
-    const std::string problem = ros_conv::checkCameraInfo(*msg);
-    if (!problem.empty()) {
-      NODELET_ERROR_THROTTLE(5, "dropping camera_info: %s", problem.c_str());
+    std::lock_guard<std::mutex> lock(mutex_);
+    rosNow();
+    const ros_conv::InputProblem problem = ros_conv::checkCameraInfo(*msg);
+    if (!problem.ok()) {
+      drop("camera_info", info_sub_.getTopic(), problem);
       ++dropped_;
       return;
     }
-    std::lock_guard<std::mutex> lock(mutex_);
     CameraModel cam = camera_;
     ros_conv::applyCameraInfo(*msg, &cam);
     if (cam.fx == camera_.fx && cam.fy == camera_.fy && cam.cx == camera_.cx && cam.cy == camera_.cy &&
@@ -130,33 +182,29 @@ class VisionNodelet : public nodelet::Nodelet {
       applyCamera();
       have_info_ = true;
     } catch (const std::exception& e) {
-      NODELET_ERROR_THROTTLE(5, "dropping camera_info: %s", e.what());
+      drop("camera_info", info_sub_.getTopic(), {"refused by the camera model", e.what()});
+      ++dropped_;
     }
   }
 
   void onImage(const sensor_msgs::ImageConstPtr& msg) {
     const ros::WallTime rx = ros::WallTime::now();  // for the latency debug log only
-    const std::string problem = ros_conv::checkImage(*msg);
-    if (!problem.empty()) {
-      NODELET_ERROR_THROTTLE(5, "dropping image: %s", problem.c_str());
-      ++dropped_;
-      return;
-    }
     std::lock_guard<std::mutex> lock(mutex_);
-    if (!have_info_) {
-      NODELET_WARN_THROTTLE(5, "no valid camera_info yet: dropping image");
-      ++dropped_;
-      return;
-    }
-    if (!last_stamp_.isZero() && msg->header.stamp < last_stamp_) {
-      NODELET_ERROR_THROTTLE(5, "dropping image: stamp %.3f is older than the last one %.3f",
-                             msg->header.stamp.toSec(), last_stamp_.toSec());
-      ++dropped_;
-      return;
-    }
-    if (static_cast<int>(msg->width) != camera_.width || static_cast<int>(msg->height) != camera_.height) {
-      NODELET_ERROR_THROTTLE(5, "dropping image: %ux%u does not match camera_info %dx%d", msg->width, msg->height,
-                             camera_.width, camera_.height);
+    const double now = rosNow();
+    ros_conv::InputProblem problem = ros_conv::checkImage(*msg);
+    if (problem.ok() && !have_info_) problem = {"no valid camera_info yet", "waiting for " + info_sub_.getTopic()};
+    // A frame stamped beyond the future tolerance is refused without becoming the last
+    // stamp (one frame stamped 1e6 s ahead locked every later one out), and a frame with
+    // the last stamp again is a duplicate: processed once.
+    if (problem.ok()) problem = gate_.check(msg->header.stamp, now);
+    const bool size_differs =
+        static_cast<int>(msg->width) != camera_.width || static_cast<int>(msg->height) != camera_.height;
+    if (problem.ok() && size_differs)
+      problem = {"size differs from camera_info", std::to_string(msg->width) + "x" + std::to_string(msg->height) +
+                                                      ", camera_info " + std::to_string(camera_.width) + "x" +
+                                                      std::to_string(camera_.height)};
+    if (!problem.ok()) {
+      drop("image", image_sub_.getTopic(), problem, !have_info_ && problem.cause == "no valid camera_info yet");
       ++dropped_;
       return;
     }
@@ -167,7 +215,7 @@ class VisionNodelet : public nodelet::Nodelet {
       const std::string target = msg->encoding == enc::MONO8 ? enc::MONO8 : enc::BGR8;
       cv = cv_bridge::toCvShare(msg, target);
     } catch (const std::exception& e) {
-      NODELET_ERROR_THROTTLE(5, "dropping image: conversion failed: %s", e.what());
+      drop("image", image_sub_.getTopic(), {"conversion failed", e.what()});
       ++dropped_;
       return;
     }
@@ -175,11 +223,11 @@ class VisionNodelet : public nodelet::Nodelet {
     try {
       r = pipeline_->process(cv->image);
     } catch (const std::exception& e) {
-      NODELET_ERROR_THROTTLE(5, "dropping image: %s", e.what());
+      drop("image", image_sub_.getTopic(), {"processing failed", e.what()});
       ++dropped_;
       return;
     }
-    last_stamp_ = msg->header.stamp;
+    gate_.accept(msg->header.stamp);
     ++processed_;
     if (r.valid) ++valid_;
     last_reason_ = r.reason;
@@ -219,6 +267,9 @@ class VisionNodelet : public nodelet::Nodelet {
     stat.add("messages dropped", dropped_);
     stat.add("last reliability", last_reliability_);
     stat.add("reconfigures applied", reconfigure_count_);
+    stat.add("reconfigures rejected", rejected_);
+    stat.add("time jumps back", time_jumps_);
+    for (const auto& kv : drops_.counts()) stat.add("dropped " + kv.first, kv.second);
   }
 
   std::mutex mutex_;  // guards the pipeline, camera_ and the counters
@@ -228,10 +279,13 @@ class VisionNodelet : public nodelet::Nodelet {
   Eigen::Matrix3d H_given_ = Eigen::Matrix3d::Identity();
   bool have_H_ = false, use_mounting_ = true, have_info_ = false;
   std::string base_frame_;
-  ros::Time last_stamp_;
+  VisionConfig config_;  // the last accepted configuration
+  ros_conv::StampGate gate_{true};  // images: a repeated stamp is a duplicate
+  ros_conv::ClockWatch clock_;
+  ros_conv::CauseCounter drops_{kLogPeriod};
   std::string last_reason_ = "none";
   double last_reliability_ = 0.0;
-  uint64_t processed_ = 0, valid_ = 0, dropped_ = 0, reconfigure_count_ = 0;
+  uint64_t processed_ = 0, valid_ = 0, dropped_ = 0, reconfigure_count_ = 0, rejected_ = 0, time_jumps_ = 0;
 
   std::unique_ptr<image_transport::ImageTransport> it_;
   image_transport::Subscriber image_sub_;

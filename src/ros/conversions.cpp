@@ -8,7 +8,16 @@
 namespace composite_nav {
 namespace ros_conv {
 
-std::string checkImage(const sensor_msgs::Image& msg) {
+namespace {
+template <class... T>
+std::string str(const T&... parts) {
+  std::ostringstream os;
+  (os << ... << parts);
+  return os.str();
+}
+}  // namespace
+
+InputProblem checkImage(const sensor_msgs::Image& msg) {
   namespace enc = sensor_msgs::image_encodings;
   int channels = 0;
   if (msg.encoding == enc::BGR8 || msg.encoding == enc::RGB8)
@@ -18,47 +27,60 @@ std::string checkImage(const sensor_msgs::Image& msg) {
   else if (msg.encoding == enc::BGRA8 || msg.encoding == enc::RGBA8)
     channels = 4;
   else
-    return "unsupported image encoding '" + msg.encoding + "' (need bgr8, rgb8, mono8, bgra8 or rgba8)";
-  std::ostringstream os;
-  if (msg.width == 0 || msg.height == 0) {
-    os << "image has zero size (" << msg.width << "x" << msg.height << ")";
-    return os.str();
-  }
-  if (msg.step < msg.width * static_cast<uint32_t>(channels)) {
-    os << "image step " << msg.step << " is smaller than width*channels = " << msg.width * channels;
-    return os.str();
-  }
-  if (static_cast<size_t>(msg.step) * msg.height != msg.data.size()) {
-    os << "image step*height = " << static_cast<size_t>(msg.step) * msg.height << " does not match data size "
-       << msg.data.size();
-    return os.str();
-  }
-  return "";
+    return {"unsupported encoding", "'" + msg.encoding + "' (need bgr8, rgb8, mono8, bgra8 or rgba8)"};
+  if (msg.width == 0 || msg.height == 0) return {"zero size", str(msg.width, "x", msg.height)};
+  if (msg.step < msg.width * static_cast<uint32_t>(channels))
+    return {"step smaller than width x channels", str("step ", msg.step, ", width*channels ", msg.width * channels)};
+  if (static_cast<size_t>(msg.step) * msg.height != msg.data.size())
+    return {"data size not step x height",
+            str("step*height = ", static_cast<size_t>(msg.step) * msg.height, ", data size ", msg.data.size())};
+  return {};
 }
 
-std::string checkCameraInfo(const sensor_msgs::CameraInfo& msg) {
-  for (double k : msg.K)
-    if (!std::isfinite(k)) return "camera_info K has a non-finite entry";
-  if (!(msg.K[0] > 0) || !(msg.K[4] > 0)) return "camera_info K has fx or fy <= 0 (uncalibrated camera?)";
-  if (msg.width == 0 || msg.height == 0) return "camera_info has zero width or height";
-  for (double d : msg.D)
-    if (!std::isfinite(d)) return "camera_info D has a non-finite entry";
+InputProblem checkCameraInfo(const sensor_msgs::CameraInfo& msg) {
+  // Causes are fixed phrases; the detail names camera_info, the field and the value.
+  for (int i = 0; i < 9; ++i)
+    if (!std::isfinite(msg.K[i])) return {"K has a non-finite entry", str("camera_info K[", i, "] = ", msg.K[i])};
+  if (!(msg.K[0] > 0) || !(msg.K[4] > 0))
+    return {"fx or fy <= 0", str("camera_info fx = ", msg.K[0], ", fy = ", msg.K[4], " (uncalibrated camera?)")};
+  if (msg.width == 0 || msg.height == 0)
+    return {"zero width or height", str("camera_info ", msg.width, "x", msg.height)};
+  // Beyond these no pixel of the frame images the floor at a usable angle, and the
+  // homography built from them loses its precision (fx = 1e300 passed every other check and
+  // made every later frame invalid).
+  const double w = msg.width, h = msg.height;
+  const struct {
+    const char* name;
+    double value, lo, hi;
+    bool open_lo;
+    const char* cause;
+  } bounds[] = {
+      {"fx", msg.K[0], 0.0, 100.0 * w, true, "fx outside (0, 100 x width]"},
+      {"fy", msg.K[4], 0.0, 100.0 * w, true, "fy outside (0, 100 x width]"},
+      {"cx", msg.K[2], -w, 2.0 * w, false, "cx outside [-width, 2 x width]"},
+      {"cy", msg.K[5], -h, 2.0 * h, false, "cy outside [-height, 2 x height]"},
+  };
+  for (const auto& b : bounds)
+    if (!(b.value <= b.hi && (b.open_lo ? b.value > b.lo : b.value >= b.lo)))
+      return {b.cause, str("camera_info ", b.name, " = ", b.value, " (", msg.width, "x", msg.height, " image: allowed ",
+                           b.open_lo ? "(" : "[", b.lo, ", ", b.hi, "])")};
+  for (size_t i = 0; i < msg.D.size(); ++i)
+    if (!std::isfinite(msg.D[i])) return {"D has a non-finite entry", str("camera_info D[", i, "] = ", msg.D[i])};
   const auto model = parseDistortionModel(msg.distortion_model);
   if (!model)
-    return "camera_info distortion_model '" + msg.distortion_model +
-           "' is not supported (need plumb_bob, rational_polynomial, equidistant or empty)";
-  std::ostringstream os;
+    return {"distortion_model not supported", "camera_info distortion_model '" + msg.distortion_model +
+                                                  "' (need plumb_bob, rational_polynomial, equidistant or empty)"};
   if (*model == DistortionModel::None) {
     // An empty model is how an uncalibrated lens is published; coefficients without a
     // model cannot be interpreted, so only zeros are accepted there.
     for (double d : msg.D)
-      if (d != 0.0) return "camera_info D is non-zero but distortion_model is empty";
+      if (d != 0.0) return {"D non-zero without distortion_model", "camera_info D is non-zero, distortion_model empty"};
   } else if (msg.D.size() != distortionCoefficientCount(*model)) {
-    os << "camera_info D has " << msg.D.size() << " coefficients, distortion_model " << msg.distortion_model
-       << " needs " << distortionCoefficientCount(*model);
-    return os.str();
+    return {"D length does not fit distortion_model", str("camera_info D has ", msg.D.size(), " coefficients, ",
+                                                          msg.distortion_model, " needs ",
+                                                          distortionCoefficientCount(*model))};
   }
-  return "";
+  return {};
 }
 
 void applyCameraInfo(const sensor_msgs::CameraInfo& msg, CameraModel* cam) {
@@ -76,6 +98,33 @@ void applyCameraInfo(const sensor_msgs::CameraInfo& msg, CameraModel* cam) {
     cam->D.clear();  // zeros (the only coefficients checkCameraInfo accepts here) mean none
   else
     cam->D.assign(msg.D.begin(), msg.D.end());
+}
+
+InputProblem StampGate::check(const ros::Time& stamp, double now) const {
+  if (stamp.isZero()) return {"zero stamp", "(an unstamped driver?)"};
+  if (stamp.toSec() > now + kFutureStampTolerance)
+    return {"stamp in the future", str(std::fixed, "stamp ", stamp.toSec(), ", now ", now)};
+  if (!last_.isZero() && stamp < last_)
+    return {"stamp older than the last", str(std::fixed, "stamp ", stamp.toSec(), ", last ", last_.toSec())};
+  if (refuse_equal_ && !last_.isZero() && stamp == last_)
+    return {"stamp equal to the last", str(std::fixed, "stamp ", stamp.toSec(), " (a duplicated message)")};
+  return {};
+}
+
+CauseCounter::Added CauseCounter::add(const std::string& cause, double now) {
+  const std::string key = (counts_.count(cause) || counts_.size() < kMaxCauses) ? cause : std::string(kOtherCauses);
+  const uint64_t n = ++counts_[key];
+  ++total_;
+  auto it = last_log_.find(key);
+  // A clock that went back counts as the period having passed.
+  if (it != last_log_.end() && now >= it->second && now - it->second < period_) return {false, n};
+  last_log_[key] = now;
+  return {true, n};
+}
+
+uint64_t CauseCounter::count(const std::string& cause) const {
+  const auto it = counts_.find(cause);
+  return it == counts_.end() ? 0 : it->second;
 }
 
 }  // namespace ros_conv

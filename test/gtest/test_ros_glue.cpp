@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "composite_nav/navigator_inputs.h"
+#include "composite_nav/ros/conversions.h"
 #include "composite_nav/ros/messages.h"
 #include "composite_nav/ros/route_io.h"
 
@@ -123,7 +124,7 @@ TEST(Messages, LocalizerRoundTripGivesTheSameNavigatorInput) {
   LocalizerStatus st;
   st.header.stamp.fromSec(e.stamp);
   ros_conv::toMsg(e, &st);
-  EXPECT_EQ(ros_conv::checkStatus(st), "");
+  EXPECT_TRUE(ros_conv::checkStatus(st).ok());
   const LaserInput a = laserInput(e), b = laserInput(ros_conv::fromMsg(st));
   EXPECT_EQ(a.valid, b.valid);
   EXPECT_EQ(a.stamp, b.stamp);
@@ -138,9 +139,9 @@ TEST(Messages, LocalizerRoundTripGivesTheSameNavigatorInput) {
   EXPECT_EQ(laserInput(e).match_score, 0.0);
   // Bad numbers are named.
   st.covariance[4] = -1e6;
-  EXPECT_NE(ros_conv::checkStatus(st).find("negative"), std::string::npos);
+  EXPECT_NE(ros_conv::checkStatus(st).text().find("negative"), std::string::npos);
   st.covariance[4] = NAN;
-  EXPECT_NE(ros_conv::checkStatus(st).find("non-finite"), std::string::npos);
+  EXPECT_NE(ros_conv::checkStatus(st).text().find("non-finite"), std::string::npos);
 }
 
 TEST(Messages, AmclPoseAsAnEstimate) {
@@ -167,4 +168,219 @@ TEST(Messages, AmclPoseAsAnEstimate) {
   PathSegment path{0, 0, 10, 0};
   // Across a path along x the std is sqrt(0.09) = 0.3 m >= laser_ct_std_max: R = 0.
   EXPECT_EQ(laserReliabilityImproved(in, path, p, nullptr), 0.0);
+}
+
+// ---- input checks: what the nodelets refuse ---------------------------------------------
+namespace {
+// The problem text of a check ("" = accepted).
+std::string problem(const LocalizerStatus& st) { return ros_conv::checkStatus(st).text(); }
+std::string problem(const AisleObservation& o) { return ros_conv::checkObservation(o).text(); }
+std::string problem(const sensor_msgs::CameraInfo& m) { return ros_conv::checkCameraInfo(m).text(); }
+
+LocalizerStatus goodStatus() {
+  LocalizerStatus st;
+  st.header.stamp.fromSec(5.0);
+  st.valid = true;
+  st.state = LocalizerStatus::STATE_TRACKING;
+  st.pose.x = 3.0;
+  st.pose.y = 1.0;
+  st.covariance = {0.0011, 0.0002, 0.00001, 0.0002, 0.0007, 0.00002, 0.00001, 0.00002, 0.0009};
+  st.match_score = 0.8;
+  return st;
+}
+
+AisleObservation goodObservation() {
+  AisleObservation o;
+  o.valid = true;
+  o.yaw_mode = AisleObservation::YAW_LOOKAHEAD;
+  o.yaw_lookaheads = {{0.02, -0.01}};
+  o.lateral_offsets = {{0.05, -0.75}};
+  o.yaw_line = 0.01;
+  o.reliability_improved = 0.8;
+  o.reliability_paper = 0.6;
+  return o;
+}
+
+sensor_msgs::CameraInfo goodInfo() {
+  sensor_msgs::CameraInfo m;
+  m.width = 640;
+  m.height = 480;
+  m.distortion_model = "plumb_bob";
+  m.D = {0, 0, 0, 0, 0};
+  m.K = {{525.0, 0, 319.5, 0, 525.0, 239.5, 0, 0, 1}};
+  return m;
+}
+}  // namespace
+
+TEST(InputChecks, StatusCovarianceMustBeSymmetricPositiveSemiDefiniteAndBounded) {
+  EXPECT_EQ(problem(goodStatus()), "");
+  LocalizerStatus st = goodStatus();
+  // Rounding-level asymmetry (a covariance rotated into the map frame) is not a fault.
+  st.covariance[1] += 1e-19;
+  EXPECT_EQ(problem(st), "");
+  // Perfectly correlated x and y: singular, still positive semi-definite.
+  st = goodStatus();
+  st.covariance = {0.01, 0.01, 0, 0.01, 0.01, 0, 0, 0, 0.001};
+  EXPECT_EQ(problem(st), "");
+
+  st = goodStatus();  // a negative variance with a match score of 0 (seen: laser weight 1.0)
+  st.covariance[4] = -0.001;
+  st.match_score = 0.0;
+  EXPECT_NE(problem(st).find("negative variance"), std::string::npos) << problem(st);
+  st = goodStatus();  // positive variances, but |cov_xy| > sqrt(cov_xx cov_yy)
+  st.covariance[1] = st.covariance[3] = 0.5;
+  EXPECT_NE(problem(st).find("not positive semi-definite"), std::string::npos) << problem(st);
+  st = goodStatus();  // x-yaw correlation too strong: only the 3x3 eigenvalues show it
+  st.covariance[2] = st.covariance[6] = 0.00099;
+  st.covariance[5] = st.covariance[7] = -0.00079;
+  EXPECT_NE(problem(st).find("not positive semi-definite"), std::string::npos) << problem(st);
+  st = goodStatus();
+  st.covariance[3] = -st.covariance[1];
+  EXPECT_NE(problem(st).find("not symmetric"), std::string::npos) << problem(st);
+  st = goodStatus();
+  st.covariance[0] = 1e6;  // a 1000 m standard deviation
+  EXPECT_NE(problem(st).find("variance too large"), std::string::npos) << problem(st);
+  st = goodStatus();
+  st.covariance[8] = 1e3;  // rad^2
+  EXPECT_NE(problem(st).find("variance too large"), std::string::npos) << problem(st);
+  // An invalid status is not used at all, so its numbers are not checked.
+  st.valid = false;
+  EXPECT_EQ(problem(st), "");
+}
+
+TEST(InputChecks, AmclCovarianceMustBePositiveSemiDefinite) {
+  geometry_msgs::PoseWithCovarianceStamped m;
+  m.header.stamp.fromSec(7.0);
+  m.pose.pose.orientation.w = 1.0;
+  m.pose.covariance[0] = m.pose.covariance[7] = 0.04;
+  m.pose.covariance[35] = 0.002;
+  EXPECT_EQ(ros_conv::checkAmclPose(m).text(), "");
+  m.pose.covariance[1] = m.pose.covariance[6] = 0.3;  // |cov_xy| > sqrt(0.04 * 0.04)
+  EXPECT_EQ(ros_conv::checkAmclPose(m).cause, "covariance not positive semi-definite");
+}
+
+TEST(InputChecks, ObservationYawAndOffsetsAreBounded) {
+  EXPECT_EQ(problem(goodObservation()), "");
+  AisleObservation o = goodObservation();
+  o.yaw_lookaheads[0] = M_PI;  // the bound itself is a yaw
+  o.lateral_offsets[1] = -9.9;
+  EXPECT_EQ(problem(o), "");
+  for (double bad : {1e300, -1e300, 3.2}) {
+    o = goodObservation();
+    o.yaw_lookaheads[1] = bad;
+    EXPECT_NE(problem(o).find("yaw outside [-pi, pi]"), std::string::npos) << bad;
+  }
+  o = goodObservation();
+  o.yaw_mode = AisleObservation::YAW_LINE;
+  o.yaw_line = -1e300;
+  EXPECT_NE(problem(o).find("yaw outside [-pi, pi]"), std::string::npos);
+  for (double bad : {1e300, -50.0, 10.5}) {
+    o = goodObservation();
+    o.lateral_offsets[0] = bad;
+    EXPECT_NE(problem(o).find("lateral offset beyond 10 m"), std::string::npos) << bad;
+  }
+}
+
+TEST(InputChecks, CameraInfoIntrinsicsWithinASaneRangeNamingTheFieldAndValue) {
+  EXPECT_EQ(problem(goodInfo()), "");
+  sensor_msgs::CameraInfo m = goodInfo();
+  m.K[0] = 64000.0;  // 100 x the width: the widest bound accepted
+  m.K[2] = -640.0;
+  m.K[5] = 960.0;
+  EXPECT_EQ(problem(m), "");
+  m = goodInfo();
+  m.K[0] = m.K[4] = 1e300;
+  const std::string p = problem(m);
+  EXPECT_NE(p.find("camera_info"), std::string::npos) << p;
+  EXPECT_NE(p.find("fx"), std::string::npos) << p;
+  EXPECT_NE(p.find("1e+300"), std::string::npos) << p;
+  m = goodInfo();
+  m.K[4] = 1e160;
+  EXPECT_NE(problem(m).find("fy"), std::string::npos) << problem(m);
+  EXPECT_NE(problem(m).find("1e+160"), std::string::npos) << problem(m);
+  m = goodInfo();
+  m.K[2] = 1281.0;  // beyond 2 x the width
+  EXPECT_NE(problem(m).find("cx"), std::string::npos) << problem(m);
+  m = goodInfo();
+  m.K[5] = -481.0;  // beyond -height
+  EXPECT_NE(problem(m).find("cy"), std::string::npos) << problem(m);
+}
+
+TEST(InputChecks, VisionConfigCostIsBounded) {
+  VisionParams p;
+  EXPECT_NO_THROW(p.validate());
+  // 3975 x 4000 px: within 4000 px a side, 0.2 s a frame.
+  p.bev_resolution = 0.002;
+  p.bev_y_half = 4.0;
+  p.bev_x_min = 0.05;
+  p.bev_x_max = 8.0;
+  try {
+    p.validate();
+    ADD_FAILURE() << "a 16-megapixel bird's-eye view was accepted";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("1000000 px"), std::string::npos) << e.what();
+  }
+  p.bev_y_half = 1.0;  // 1000 x 1000 px
+  p.bev_x_min = 1.0;
+  p.bev_x_max = 3.0;
+  EXPECT_NO_THROW(p.validate());
+}
+
+TEST(InputChecks, CausesAreFixedPhrasesAndTheDetailHasTheValues) {
+  sensor_msgs::CameraInfo a = goodInfo(), b = goodInfo();
+  a.K[0] = 1e300;
+  b.K[0] = 1e160;
+  // One counter and one throttled log line per cause, whatever the value.
+  EXPECT_EQ(ros_conv::checkCameraInfo(a).cause, ros_conv::checkCameraInfo(b).cause);
+  EXPECT_NE(ros_conv::checkCameraInfo(a).detail, ros_conv::checkCameraInfo(b).detail);
+  EXPECT_EQ(ros_conv::checkCameraInfo(a).cause.find("1e+300"), std::string::npos);
+  EXPECT_NE(ros_conv::checkCameraInfo(a).detail.find("1e+300"), std::string::npos);
+}
+
+TEST(StampGate, ARefusedStampDoesNotBecomeTheLast) {
+  ros_conv::StampGate gate;
+  const double now = 100.0;
+  EXPECT_EQ(gate.check(ros::Time(), now).cause, "zero stamp");
+  ASSERT_TRUE(gate.check(ros::Time(99.9), now).ok());
+  gate.accept(ros::Time(99.9));
+  // 1e6 s ahead: refused, and later messages are not "older than the last".
+  EXPECT_EQ(gate.check(ros::Time(now + 1e6), now).cause, "stamp in the future");
+  EXPECT_TRUE(gate.check(ros::Time(100.0), now + 0.1).ok());
+  // Within the tolerance (clock skew) is not the future.
+  EXPECT_TRUE(gate.check(ros::Time(now + 0.5 * ros_conv::kFutureStampTolerance), now).ok());
+  EXPECT_EQ(gate.check(ros::Time(99.0), now).cause, "stamp older than the last");
+  // The fusion takes a repeated stamp, the vision (refuse_equal) does not.
+  EXPECT_TRUE(gate.check(ros::Time(99.9), now).ok());
+  ros_conv::StampGate images(true);
+  images.accept(ros::Time(99.9));
+  EXPECT_EQ(images.check(ros::Time(99.9), now).cause, "stamp equal to the last");
+  // After a jump back of the clock the node forgets the last stamp.
+  images.reset();
+  EXPECT_TRUE(images.check(ros::Time(50.0), 50.0).ok());
+}
+
+TEST(ClockWatch, AJumpBackIsReportedOnceAndJitterIsNot) {
+  ros_conv::ClockWatch c;
+  EXPECT_EQ(c.update(1010.0), 0.0);
+  EXPECT_EQ(c.update(1010.5), 0.0);
+  EXPECT_EQ(c.update(1010.0), 0.0);  // half a second back: jitter, not a jump
+  EXPECT_NEAR(c.update(995.0), 15.0, 1e-9);
+  EXPECT_EQ(c.update(995.1), 0.0);  // once
+  EXPECT_EQ(c.update(995.2), 0.0);
+}
+
+TEST(CauseCounter, ThrottlesPerCauseAndCountsEvery) {
+  ros_conv::CauseCounter c(5.0);
+  EXPECT_TRUE(c.add("odom: angular velocity beyond max_odom_rate", 0.0).log);
+  // A second cause within the period of the first is still logged: one line per cause.
+  EXPECT_TRUE(c.add("aisle_observation: stamp in the future", 0.1).log);
+  EXPECT_FALSE(c.add("odom: angular velocity beyond max_odom_rate", 1.0).log);
+  EXPECT_EQ(c.add("odom: angular velocity beyond max_odom_rate", 2.0).count, 3u);
+  EXPECT_TRUE(c.add("odom: angular velocity beyond max_odom_rate", 5.0).log);
+  EXPECT_EQ(c.total(), 5u);
+  EXPECT_EQ(c.count("aisle_observation: stamp in the future"), 1u);
+  // A sender's text as cause cannot grow the map without bound.
+  for (int i = 0; i < 1000; ++i) c.add("aisle_observation invalid: reason " + std::to_string(i), 10.0);
+  EXPECT_LE(c.counts().size(), ros_conv::CauseCounter::kMaxCauses + 1);
+  EXPECT_GT(c.count(ros_conv::CauseCounter::kOtherCauses), 0u);
 }

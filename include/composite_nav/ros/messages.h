@@ -14,6 +14,7 @@
 #include <geometry_msgs/PoseWithCovarianceStamped.h>
 
 #include "composite_nav/localizer.h"
+#include "composite_nav/ros/conversions.h"
 #include "composite_nav/vision.h"
 
 namespace composite_nav {
@@ -38,11 +39,24 @@ LocalizerEstimate fromMsg(const LocalizerStatus& st);
  */
 LocalizerEstimate fromAmclPose(const geometry_msgs::PoseWithCovarianceStamped& msg);
 
-/** Checks a status message the fusion is about to use: an empty string, or the problem. */
-std::string checkStatus(const LocalizerStatus& st);
+/**
+ * Checks a status message the fusion is about to use (valid ones only): a finite pose; a
+ * covariance that is finite, symmetric, positive semi-definite (up to rounding), with
+ * variances >= 0 and at most 1e4 m^2 (x, y) and 100 rad^2 (yaw); a match score in [0, 1]
+ * or NaN (unknown). Empty when usable.
+ */
+InputProblem checkStatus(const LocalizerStatus& st);
 
-/** Checks an observation the fusion is about to use: an empty string, or the problem. */
-std::string checkObservation(const AisleObservation& obs);
+/** amcl's pose for the fusion: a finite pose and covariance, and the x, y, yaw block of the
+ *  covariance held to checkStatus's rules. */
+InputProblem checkAmclPose(const geometry_msgs::PoseWithCovarianceStamped& msg);
+
+/**
+ * Checks an observation the fusion is about to use (valid ones only): finite look-ahead yaws
+ * and offsets of both lines, a known yaw_mode (and a finite yaw_line in line mode),
+ * reliabilities in [0, 1], yaws within [-pi, pi], lateral offsets within 10 m.
+ */
+InputProblem checkObservation(const AisleObservation& obs);
 
 }  // namespace ros_conv
 }  // namespace composite_nav
