@@ -130,7 +130,7 @@ catkin_install_python(PROGRAMS ${CN_SCRIPTS} DESTINATION ${CATKIN_PACKAGE_BIN_DE
 # --- Tests -----------------------------------------------------------------------------
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)
-  foreach(t test_vision test_fusion test_navigation test_localizer test_localizer_mrpt test_route)
+  foreach(t test_vision test_fusion test_navigation test_localizer test_localizer_mrpt test_localizer_faults test_route)
     catkin_add_gtest(${t} test/gtest/${t}.cpp)
     target_link_libraries(${t} composite_nav_core composite_nav_synthetic gtest_main)
   endforeach()

@@ -45,6 +45,6 @@ fi
 
 /usr/bin/python3 "$ROOT/scripts/test_summary.py" "$RESULTS" "${ROSTEST_EXPECT[@]}" \
   --expect gtest-test_vision --expect gtest-test_fusion --expect gtest-test_navigation \
-  --expect gtest-test_localizer.xml --expect gtest-test_localizer_mrpt --expect gtest-test_route --expect gtest-test_ros_glue \
+  --expect gtest-test_localizer.xml --expect gtest-test_localizer_mrpt --expect gtest-test_localizer_faults --expect gtest-test_route --expect gtest-test_ros_glue \
   --expect gtest-test_plugin_adapter --expect pytest \
   --logs "$BUILD/run_tests.log" "$BUILD/pytest.log"

@@ -52,6 +52,18 @@ struct OccupancyGridData {
   void validate() const;
 };
 
+/** True when a and b are the same map: size, resolution, origin and every cell equal. */
+bool identical(const OccupancyGridData& a, const OccupancyGridData& b);
+
+/** Axis-aligned bounds in `map` (m). */
+struct Extent {
+  double x_min = 0.0, y_min = 0.0, x_max = 0.0, y_max = 0.0;
+  /** (x, y) within the bounds grown by `margin` (m) on every side. */
+  bool contains(double x, double y, double margin = 0.0) const {
+    return x >= x_min - margin && x <= x_max + margin && y >= y_min - margin && y <= y_max + margin;
+  }
+};
+
 /** The fields of a map_server YAML file (flat mapping; mode trinary only). */
 struct MapYaml {
   std::string image;       ///< path, relative to the YAML's folder unless absolute
@@ -101,6 +113,9 @@ class GridMap {
 
   /** The MRPT grid in the grid frame G (p_free = 1 - value/100, unknown 0.5). */
   const std::shared_ptr<mrpt::maps::COccupancyGridMap2D>& mrptMap() const { return mrpt_; }
+
+  /** Bounds of the grid's four corners in `map` (rotated by the origin yaw), m. */
+  Extent extent() const;
 
   Pose2 mapToGrid(const Pose2& p) const { return between(origin(), p); }
   Pose2 gridToMap(const Pose2& p) const { return compose(origin(), p); }

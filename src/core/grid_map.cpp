@@ -43,6 +43,11 @@ void OccupancyGridData::validate() const {
     if (v < -1 || v > 100) throw std::invalid_argument("map: cell value " + std::to_string(v) + " outside -1..100");
 }
 
+bool identical(const OccupancyGridData& a, const OccupancyGridData& b) {
+  return a.width == b.width && a.height == b.height && a.resolution == b.resolution && a.origin_x == b.origin_x &&
+         a.origin_y == b.origin_y && a.origin_yaw == b.origin_yaw && a.data == b.data;
+}
+
 // ----------------------------------------------------------------------------- YAML
 namespace {
 std::string trim(const std::string& s) {
@@ -261,6 +266,20 @@ GridMap::GridMap(const OccupancyGridData& grid, int occupied_value) : grid_(grid
 }
 
 GridMap::~GridMap() = default;
+
+Extent GridMap::extent() const {
+  const double w = grid_.width * grid_.resolution, h = grid_.height * grid_.resolution;
+  Extent e{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(),
+           -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  for (const auto& c : {Pose2{0, 0, 0}, Pose2{w, 0, 0}, Pose2{0, h, 0}, Pose2{w, h, 0}}) {
+    const Pose2 m = gridToMap(c);
+    e.x_min = std::min(e.x_min, m.x);
+    e.y_min = std::min(e.y_min, m.y);
+    e.x_max = std::max(e.x_max, m.x);
+    e.y_max = std::max(e.y_max, m.y);
+  }
+  return e;
+}
 
 int GridMap::valueAt(double mx, double my) const {
   const Pose2 g = mapToGrid({mx, my, 0.0});

@@ -44,6 +44,12 @@ void req(bool ok, const char* field, const std::string& what) {
   if (!ok) throw std::invalid_argument(std::string("LocalizerParams.") + field + ": " + what);
 }
 bool fin(double v) { return std::isfinite(v); }
+// A value in a message: %g keeps 1e300 short (std::to_string prints all 301 digits).
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
 }  // namespace
 
 void LocalizerParams::validate() const {
@@ -101,18 +107,63 @@ struct RandomSource {
   double uniform(double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(eng); }
 };
 
+}  // namespace
+
+bool covarianceSqrt(const Eigen::Matrix3d& cov, Eigen::Matrix3d* Z, std::string* why) {
+  auto fail = [&](const std::string& w) {
+    if (why) *why = w;
+    return false;
+  };
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c)
+      if (!fin(cov(r, c)))
+        return fail("covariance entry (" + std::to_string(r) + ", " + std::to_string(c) + ") = " + num(cov(r, c)) +
+                    " is not finite");
+  mrpt::math::CMatrixDouble33 C, V;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) C(r, c) = cov(r, c);
+  std::vector<double> ev;
+  bool ok = false;
+  try {
+    ok = C.eig_symmetric(V, ev);
+  } catch (const std::exception& e) {
+    return fail(std::string("symmetric eigen-decomposition threw: ") + e.what());
+  }
+  // MRPT leaves the vectors empty (or short) when the solver does not converge.
+  if (!ok || ev.size() != 3)
+    return fail("symmetric eigen-decomposition failed (" + std::to_string(ev.size()) + " eigenvalues)");
+  Eigen::Matrix3d out;
+  for (int c = 0; c < 3; ++c) {
+    if (!fin(ev[c]) || ev[c] < 0.0) return fail("eigenvalue " + std::to_string(c) + " = " + num(ev[c]));
+    const double sq = std::sqrt(ev[c]);
+    for (int r = 0; r < 3; ++r) {
+      out(r, c) = V(r, c) * sq;
+      if (!fin(out(r, c))) return fail("square-root factor is not finite");
+    }
+  }
+  *Z = out;
+  return true;
+}
+
+namespace {
 // CPoseRandomSampler for a CPosePDFGaussian (MRPT 2.5 CPoseRandomSampler.cpp), drawing from
-// a RandomSource: mean + V sqrt(D) n, n ~ N(0, I_3), cov = V D V^T, phi wrapped.
+// a RandomSource: mean + V sqrt(D) n, n ~ N(0, I_3), cov = V D V^T, phi wrapped. set() is
+// checked: false (and why) when the covariance cannot be factored; the sampler is then unusable.
 class GaussianPoseSampler {
  public:
-  void set(const Pose2& mean, const mrpt::math::CMatrixDouble33& cov) {
+  bool set(const Pose2& mean, const mrpt::math::CMatrixDouble33& cov, std::string* why) {
     mean_ = mean;
-    std::vector<double> ev;
-    cov.eig_symmetric(Z_, ev);
-    for (int c = 0; c < 3; ++c) {
-      const double s = std::sqrt(ev[c]);
-      for (int r = 0; r < 3; ++r) Z_(r, c) *= s;
+    Eigen::Matrix3d C, Z;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) C(r, c) = cov(r, c);
+    if (!fin(mean.x) || !fin(mean.y) || !fin(mean.yaw)) {
+      *why = "motion mean is not finite";
+      return false;
     }
+    if (!covarianceSqrt(C, &Z, why)) return false;
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Z_(r, c) = Z(r, c);
+    return true;
   }
   mrpt::poses::CPose3D draw(RandomSource& rng) const {
     double v[3] = {0.0, 0.0, 0.0};
@@ -358,8 +409,8 @@ bool Localizer::setParams(const LocalizerParams& params) {
     // localizer_reconfigure.test, about 1 run in 6).
     const double w_slow = w_slow_, w_fast = w_fast_;
     if (e.valid) {
-      initGaussian(e.pose.x, e.pose.y, e.pose.yaw, std::max(1e-4, e.covariance(0, 0)),
-                   std::max(1e-4, e.covariance(1, 1)), std::max(1e-4, e.covariance(2, 2)));
+      initGaussianUnchecked(e.pose.x, e.pose.y, e.pose.yaw, std::max(1e-4, e.covariance(0, 0)),
+                            std::max(1e-4, e.covariance(1, 1)), std::max(1e-4, e.covariance(2, 2)));
     } else {
       // No estimate yet (still at the prior): resize the particle set, keep its spread.
       std::vector<Pose2> old = particles();
@@ -396,9 +447,11 @@ void Localizer::initCommon() {
   if (params_.seed != 0) impl_->rng.seed(static_cast<uint32_t>(params_.seed));
   pf_ = std::make_unique<Filter>(1);
   pf_->options.metricMap = map_->mrptMap();
-  applyFilterOptions();
   state_ = State::Initializing;
+  applyFilterOptions(false);
   have_odom_ = false;
+  have_last_odom_ = false;
+  rejoining_ = false;
   bad_updates_ = 0;
   good_updates_ = 0;
   updates_since_resample_ = 0;
@@ -409,13 +462,13 @@ void Localizer::initCommon() {
   last_stamp_ = -1e300;
 }
 
-void Localizer::applyFilterOptions() {
+void Localizer::applyFilterOptions(bool tracking) {
   auto& o = impl_->pf;
   o.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
   o.resamplingMethod = mrpt::bayes::CParticleFilter::prMultinomial;  // KLD requires it
   o.adaptiveSampleSize = params_.kld_adaptive;
   o.BETA = params_.resample_ess;
-  o.powFactor = state_ == State::Tracking ? params_.likelihood_power : params_.init_likelihood_power;
+  o.powFactor = tracking ? params_.likelihood_power : params_.init_likelihood_power;
   o.sampleSize = static_cast<unsigned>(params_.max_particles);
   if (pf_) {
     auto& k = pf_->options.KLD_params;
@@ -429,8 +482,43 @@ void Localizer::applyFilterOptions() {
   }
 }
 
+std::string Localizer::checkInitialPose(const GridMap* map, double x, double y, double yaw, double cxx, double cyy,
+                                        double caa, const InitialPoseFields& f) {
+  const std::pair<const char*, double> all[] = {{f.x, x},        {f.y, y},        {f.yaw, yaw},
+                                                {f.cov_xx, cxx}, {f.cov_yy, cyy}, {f.cov_aa, caa}};
+  for (const auto& [name, v] : all)
+    if (!fin(v)) return std::string(name) + " = " + num(v) + " is not finite";
+  if (map) {
+    const Extent e = map->extent();
+    const double m = kInitialPoseMargin;
+    if (!(x >= e.x_min - m && x <= e.x_max + m))
+      return std::string(f.x) + " = " + num(x) + " m is outside the map [" + num(e.x_min) + ", " + num(e.x_max) +
+             "] m plus " + num(m) + " m";
+    if (!(y >= e.y_min - m && y <= e.y_max + m))
+      return std::string(f.y) + " = " + num(y) + " m is outside the map [" + num(e.y_min) + ", " + num(e.y_max) +
+             "] m plus " + num(m) + " m";
+  }
+  if (!(cxx > 0.0 && cxx <= kMaxInitialVarXY))
+    return std::string(f.cov_xx) + " = " + num(cxx) + " m^2 must be in (0, " + num(kMaxInitialVarXY) + "]";
+  if (!(cyy > 0.0 && cyy <= kMaxInitialVarXY))
+    return std::string(f.cov_yy) + " = " + num(cyy) + " m^2 must be in (0, " + num(kMaxInitialVarXY) + "]";
+  if (!(caa > 0.0 && caa <= kMaxInitialVarYaw))
+    return std::string(f.cov_aa) + " = " + num(caa) + " rad^2 must be in (0, " + num(kMaxInitialVarYaw) + "]";
+  return "";
+}
+
 void Localizer::initGaussian(double x, double y, double yaw, double cxx, double cyy, double caa) {
   if (!map_) throw std::invalid_argument("initGaussian: no map");
+  const std::string bad = checkInitialPose(map_.get(), x, y, yaw, cxx, cyy, caa);
+  if (!bad.empty()) throw std::invalid_argument("initGaussian: " + bad);
+  initGaussianUnchecked(x, y, yaw, cxx, cyy, caa);
+}
+
+void Localizer::resetClock() { last_stamp_ = -1e300; }
+
+// The re-initialisation at the current estimate (setParams) comes here directly: its pose and
+// spread come from the filter itself (a global set's variance can exceed the bounds above).
+void Localizer::initGaussianUnchecked(double x, double y, double yaw, double cxx, double cyy, double caa) {
   if (!fin(x) || !fin(y) || !fin(yaw) || !fin(cxx) || !fin(cyy) || !fin(caa) || cxx < 0 || cyy < 0 || caa < 0)
     throw std::invalid_argument("initGaussian: pose and covariances must be finite, covariances >= 0");
   initCommon();
@@ -475,15 +563,20 @@ std::vector<Pose2> Localizer::particles() const {
 
 std::string Localizer::checkScan(const ScanInput& s) {
   if (s.n == 0 || s.ranges == nullptr) return "empty scan";
-  if (!fin(s.angle_min)) return "angle_min is not finite";
+  // What one update may cost is bounded by laser_max_beams (beams used); the scan size
+  // bounds the rest (the message itself, the angle checks).
+  if (s.n > kMaxScanBeams)
+    return "ranges has " + std::to_string(s.n) + " beams, more than the " + std::to_string(kMaxScanBeams) +
+           " a scan may have";
+  if (!fin(s.angle_min)) return "angle_min = " + num(s.angle_min) + " is not finite";
   if (!fin(s.angle_increment) || s.angle_increment <= 0.0)
-    return "angle_increment must be finite and > 0 (got " + std::to_string(s.angle_increment) + ")";
-  if (!fin(s.range_max) || s.range_max <= 0.0) return "range_max must be finite and > 0";
+    return "angle_increment = " + num(s.angle_increment) + " must be finite and > 0";
+  if (!fin(s.range_max) || s.range_max <= 0.0) return "range_max = " + num(s.range_max) + " must be finite and > 0";
   if (!fin(s.range_min) || s.range_min < 0.0 || s.range_min >= s.range_max)
-    return "range_min must be finite, >= 0 and < range_max";
-  if (!fin(s.stamp)) return "stamp is not finite";
+    return "range_min = " + num(s.range_min) + " must be finite, >= 0 and < range_max = " + num(s.range_max);
+  if (!fin(s.stamp)) return "stamp = " + num(s.stamp) + " is not finite";
   if (!std::isnan(s.angle_max)) {
-    if (!fin(s.angle_max)) return "angle_max is not finite";
+    if (!fin(s.angle_max)) return "angle_max = " + num(s.angle_max) + " is not finite";
     const double expected = (s.angle_max - s.angle_min) / s.angle_increment + 1.0;
     // One beam of slack: drivers round angle_max differently; beam angles come from
     // angle_min + i * angle_increment either way.
@@ -534,7 +627,7 @@ void Localizer::updateState(double match, double major, double yaw_std, bool wit
   }
 }
 
-LocalizerEstimate Localizer::summarize(double stamp, const Pose2& odom) {
+LocalizerEstimate Localizer::summarize(double stamp, const Pose2& odom) const {
   LocalizerEstimate e;
   const auto [cov, mean] = pf_->getCovarianceAndMean();
   const Pose2 gm{mean.x(), mean.y(), wrapAngle(mean.phi())};
@@ -555,15 +648,40 @@ LocalizerEstimate Localizer::summarize(double stamp, const Pose2& odom) {
   e.stamp = stamp;
   e.valid = true;
   e.reason = "ok";
-  map_to_odom_ = compose(e.pose, inverse(odom));
-  e.map_to_odom = map_to_odom_;
+  e.map_to_odom = compose(e.pose, inverse(odom));
   return e;
 }
+
+namespace {
+// Empty when every number a consumer reads from the estimate is finite, else what is not.
+std::string nonFinite(const LocalizerEstimate& e) {
+  if (!fin(e.pose.x) || !fin(e.pose.y) || !fin(e.pose.yaw))
+    return "pose (" + num(e.pose.x) + ", " + num(e.pose.y) + ", " + num(e.pose.yaw) + ")";
+  for (int i = 0; i < 9; ++i)
+    if (!fin(e.covariance(i))) return "covariance entry " + std::to_string(i) + " = " + num(e.covariance(i));
+  if (!fin(e.map_to_odom.x) || !fin(e.map_to_odom.y) || !fin(e.map_to_odom.yaw)) return "map -> odom";
+  if (!fin(e.ellipse_major) || !fin(e.ellipse_minor) || !fin(e.ellipse_angle)) return "error ellipse";
+  return "";
+}
+
+// Empty when a planar pose is finite and within `limit` (m) in x and y, else the reason.
+std::string checkPose(const Pose2& p, double limit, const char* what) {
+  const std::pair<const char*, double> xyz[] = {{"x", p.x}, {"y", p.y}, {"yaw", p.yaw}};
+  for (const auto& [name, v] : xyz)
+    if (!fin(v)) return std::string(what) + " " + name + " = " + num(v) + " is not finite";
+  for (int k = 0; k < 2; ++k)
+    if (std::abs(xyz[k].second) > limit)
+      return std::string(what) + " " + xyz[k].first + " = " + num(xyz[k].second) + " m is beyond +-" + num(limit) +
+             " m";
+  return "";
+}
+}  // namespace
 
 LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, const Pose2& laser) {
   LocalizerEstimate rej = last_;
   rej.valid = false;
   rej.filter_updated = false;
+  rej.odom_jump = false;
   rej.injected = 0;
   rej.stamp = scan.stamp;
   rej.state = state_;
@@ -575,13 +693,18 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   if (!pf_ || state_ == State::Uninitialized) return reject("not initialised");
   const std::string bad = checkScan(scan);
   if (!bad.empty()) return reject(bad);
-  if (!fin(odom.x) || !fin(odom.y) || !fin(odom.yaw)) return reject("odometry pose is not finite");
-  if (!fin(laser.x) || !fin(laser.y) || !fin(laser.yaw)) return reject("laser pose is not finite");
+  // Finite but absurd odometry (1e300 m) overflows the motion covariance; 1e6 m is more than
+  // any odometry drifts, and keeps map -> odom = pose (+) odom^-1 precise to well below a mm.
+  std::string bad_pose = checkPose(odom, kMaxOdomCoordinate, "odometry pose (odom -> base_link)");
+  if (!bad_pose.empty()) return reject(bad_pose);
+  bad_pose = checkPose(laser, kMaxLaserOffset, "laser pose (base_link -> laser)");
+  if (!bad_pose.empty()) return reject(bad_pose);
   if (scan.stamp < last_stamp_)
     return reject("stamp " + std::to_string(scan.stamp) + " is older than the last one " + std::to_string(last_stamp_));
 
   // Beam selection (amcl: evenly spaced over all beams, invalid ones then skipped) and end
-  // points in base_link. Built into locals first so a rejection leaves the state untouched.
+  // points in base_link. Everything below works on locals and on the particle set, which is
+  // restored if the step fails: the state is committed only at the end.
   std::vector<double> ex, ey;
   const size_t want = std::min<size_t>(scan.n, static_cast<size_t>(params_.laser_max_beams));
   const double step = want > 1 ? static_cast<double>(scan.n - 1) / static_cast<double>(want - 1) : 1.0;
@@ -599,33 +722,52 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   }
   if (ex.empty()) return reject("no valid returns among the selected beams");
 
-  last_stamp_ = scan.stamp;
-  ex_.swap(ex);
-  ey_.swap(ey);
-
-  const Pose2 incr = between(odom_at_update_, odom);
-  const bool moved = std::hypot(incr.x, incr.y) >= params_.update_min_d || std::abs(incr.yaw) >= params_.update_min_a;
+  const LocalizerParams& P = params_;
+  // An increment between two consecutive scans beyond what the robot can do is a fault of the
+  // odometry source (a reset, a teleport, a bag loop), not motion.
+  bool jump = false;
+  std::string jump_what;
+  if (have_last_odom_) {
+    const Pose2 d = between(last_odom_, odom);
+    const double dxy = std::hypot(d.x, d.y);
+    if ((P.max_odom_jump_xy > 0.0 && dxy > P.max_odom_jump_xy) ||
+        (P.max_odom_jump_yaw > 0.0 && std::abs(d.yaw) > P.max_odom_jump_yaw))
+      jump = true;
+    jump_what = "odometry jump of " + num(dxy) + " m / " + num(d.yaw) + " rad between two scans (limits " +
+                num(P.max_odom_jump_xy) + " m / " + num(P.max_odom_jump_yaw) + " rad)";
+  }
+  // At a jump the prediction's reference is re-based: the increment since the last update is lost.
+  const Pose2 ref = jump ? odom : odom_at_update_;
+  const Pose2 incr = between(ref, odom);
+  const bool moved = std::hypot(incr.x, incr.y) >= P.update_min_d || std::abs(incr.yaw) >= P.update_min_a;
   // Until the filter tracks, every scan updates it (as amcl forces an update after an
   // initial pose): a robot that waits for a reliable pose before it moves would otherwise
   // never get one.
-  if (have_odom_ && !moved && state_ == State::Tracking) {
+  if (!jump && have_odom_ && !moved && state_ == State::Tracking) {
     // Carry the last filter estimate forward by odometry.
     LocalizerEstimate e = last_;
     e.pose = compose(map_to_odom_, odom);
     e.stamp = scan.stamp;
     e.filter_updated = false;
+    e.odom_jump = false;
     e.injected = 0;
     e.reason = "no_motion";
     e.valid = true;
-    e.beams_used = static_cast<int>(ex_.size());
-    e.match_score = matchScore(e.pose);
+    e.beams_used = static_cast<int>(ex.size());
     e.state = state_;
+    const std::string nf = nonFinite(e);
+    if (!nf.empty()) return reject("carried estimate not finite: " + nf);
+    last_stamp_ = scan.stamp;
+    last_odom_ = odom;
+    have_last_odom_ = true;
+    ex_.swap(ex);
+    ey_.swap(ey);
+    e.match_score = matchScore(e.pose);
     return e;
   }
 
   // Likelihood table for this range_max / laser model (amcl's field, as log-likelihoods).
   auto& I = *impl_;
-  const LocalizerParams& P = params_;
   if (!I.table_valid || I.table_range_max != scan.range_max || I.table_params.laser_z_hit != P.laser_z_hit ||
       I.table_params.laser_z_rand != P.laser_z_rand || I.table_params.laser_sigma_hit != P.laser_sigma_hit ||
       I.table_params.laser_likelihood_max_dist != P.laser_likelihood_max_dist) {
@@ -649,54 +791,74 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   pf_->W = map_->data().width;
   pf_->H = map_->data().height;
   pf_->inv_res = 1.0 / map_->resolution();
-  pf_->ex = ex_.data();
-  pf_->ey = ey_.data();
-  pf_->nb = ex_.size();
+  pf_->ex = ex.data();
+  pf_->ey = ey.data();
+  pf_->nb = ex.size();
   pf_->acc_wl = pf_->acc_w = 0.0;
 
-  applyFilterOptions();
+  // After a jump the filter is not trusted (not Tracking) but still local: the full
+  // likelihood pulls the widened cloud back together; tempering is for global hypotheses.
+  applyFilterOptions(state_ == State::Tracking || rejoining_ || jump);
   auto& opts = I.pf;
+  int since_resample = updates_since_resample_;
   if (!P.kld_adaptive) {
-    ++updates_since_resample_;
-    opts.BETA = (updates_since_resample_ >= P.resample_interval) ? P.resample_ess : 0.0;
+    ++since_resample;
+    opts.BETA = (since_resample >= P.resample_interval) ? P.resample_ess : 0.0;
+  }
+
+  const auto saved = pf_->m_particles;  // restored if anything below fails
+  auto fail = [&](const std::string& why) {
+    pf_->m_particles = saved;
+    return reject(why);
+  };
+
+  if (jump) {
+    // Local relocalisation: the robot is near where the filter had it, how near is unknown.
+    for (auto& part : pf_->m_particles) {
+      part.d.x += P.odom_jump_spread_xy * I.rng.normal();
+      part.d.y += P.odom_jump_spread_xy * I.rng.normal();
+      part.d.phi = wrapAngle(part.d.phi + P.odom_jump_spread_yaw * I.rng.normal());
+    }
   }
 
   // The likelihood hook reads the prepared end points; the motion model is the odometry
   // increment's Gaussian. Filter::step() draws from this instance's generator only.
   double ess = NAN;
-  const bool moved_update = have_odom_;
+  const bool with_motion = have_odom_ && !jump;
   try {
-    if (have_odom_) {
+    if (with_motion) {
       GaussianPoseSampler motion;
-      motion.set(incr, odometryCovariance(incr, P));
+      std::string why;
+      if (!motion.set(incr, odometryCovariance(incr, P), &why))
+        return fail("motion model of the odometry increment (" + num(incr.x) + ", " + num(incr.y) + ", " +
+                    num(incr.yaw) + "): " + why);
       ess = pf_->step(&motion, opts, I.rng);
     } else {
-      // First scan after an initialisation: weight only, no motion.
+      // First scan after an initialisation or a jump: weight only, no motion.
       ess = pf_->step(nullptr, opts, I.rng);
     }
   } catch (const std::exception& ex_mrpt) {
     // Should not happen with validated input; keep the caller alive and say so.
-    return reject(std::string("particle filter failed: ") + ex_mrpt.what());
+    return fail(std::string("particle filter failed: ") + ex_mrpt.what());
   }
-  if (!P.kld_adaptive && opts.BETA > 0.0) updates_since_resample_ = 0;
-  odom_at_update_ = odom;
-  have_odom_ = true;
 
   // Recovery (amcl's w_slow / w_fast on the mean per-beam likelihood).
   int injected = 0;
+  double w_slow = w_slow_, w_fast = w_fast_;
   const double w_avg = pf_->acc_w > 0 ? pf_->acc_wl / pf_->acc_w : 0.0;
-  if (P.recovery_alpha_slow > 0.0 && w_avg > 0.0) {
-    w_slow_ = (w_slow_ == 0.0) ? w_avg : w_slow_ + P.recovery_alpha_slow * (w_avg - w_slow_);
-    w_fast_ = (w_fast_ == 0.0) ? w_avg : w_fast_ + P.recovery_alpha_fast * (w_avg - w_fast_);
-    const double p_inject = std::max(0.0, 1.0 - w_fast_ / w_slow_);
+  if (P.recovery_alpha_slow > 0.0 && w_avg > 0.0 && fin(w_avg)) {
+    w_slow = (w_slow == 0.0) ? w_avg : w_slow + P.recovery_alpha_slow * (w_avg - w_slow);
+    w_fast = (w_fast == 0.0) ? w_avg : w_fast + P.recovery_alpha_fast * (w_avg - w_fast);
+    const double p_inject = std::max(0.0, 1.0 - w_fast / w_slow);
     if (p_inject > P.recovery_threshold && !I.free_cells.empty()) {
       auto& parts = pf_->m_particles;
       const size_t N = parts.size();
-      // Fixed size: replace; adaptive: append up to max_particles (KLD shrinks it back).
-      const size_t n_inj = P.kld_adaptive
-                               ? std::min<size_t>(static_cast<size_t>(p_inject * P.max_particles),
-                                                  static_cast<size_t>(P.max_particles))
-                               : static_cast<size_t>(p_inject * N);
+      const size_t cap = static_cast<size_t>(P.max_particles);
+      // Fixed size: replace. Adaptive: append while the set is below max_particles (KLD
+      // shrinks it back), replace beyond that, so that the set never exceeds max_particles.
+      const size_t n_inj = P.kld_adaptive ? std::min(static_cast<size_t>(p_inject * P.max_particles), cap)
+                                          : static_cast<size_t>(p_inject * N);
+      const size_t n_append = P.kld_adaptive ? std::min(n_inj, cap > N ? cap - N : size_t{0}) : size_t{0};
       // Weights are normalised (best = 0). An injected sample is weighted by its own scan
       // likelihood relative to the best particle's, as if both had the same prior share:
       // a random sample where the scan fits takes over at the next resampling, one where it
@@ -704,6 +866,7 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
       size_t best = 0;
       for (size_t k = 1; k < N; ++k)
         if (parts[k].log_w > parts[best].log_w) best = k;
+      const double lw_best = parts[best].log_w;
       const double ll_best = pf_->logLik(parts[best].d.x, parts[best].d.y, parts[best].d.phi);
       std::uniform_int_distribution<size_t> cell(0, I.free_cells.size() - 1);
       std::uniform_int_distribution<size_t> pick(0, N - 1);
@@ -714,8 +877,8 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
         const int c = I.free_cells[cell(I.rng.eng)];
         const double gx = ((c % W) + u01(I.rng.eng)) * res, gy = ((c / W) + u01(I.rng.eng)) * res;
         const double ga = (2 * u01(I.rng.eng) - 1) * M_PI;
-        const double lw = parts[best].log_w + opts.powFactor * (pf_->logLik(gx, gy, ga) - ll_best);
-        if (P.kld_adaptive) {
+        const double lw = lw_best + opts.powFactor * (pf_->logLik(gx, gy, ga) - ll_best);
+        if (k < n_append) {
           parts.emplace_back();
           parts.back().d = mrpt::math::TPose2D(gx, gy, ga);
           parts.back().log_w = lw;
@@ -731,15 +894,40 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   }
 
   LocalizerEstimate e = summarize(scan.stamp, odom);
+  const std::string nf = nonFinite(e);
+  if (!nf.empty()) return fail("filter estimate not finite: " + nf);
+
+  // Commit.
+  if (!P.kld_adaptive && opts.BETA > 0.0) since_resample = 0;
+  updates_since_resample_ = since_resample;
+  w_slow_ = w_slow;
+  w_fast_ = w_fast;
+  last_stamp_ = scan.stamp;
+  last_odom_ = odom;
+  have_last_odom_ = true;
+  odom_at_update_ = odom;
+  have_odom_ = true;
+  map_to_odom_ = e.map_to_odom;
+  ex_.swap(ex);
+  ey_.swap(ey);
+  if (jump) {
+    if (state_ == State::Tracking) state_ = State::Lost;
+    good_updates_ = 0;
+    rejoining_ = true;
+  }
+
   e.filter_updated = true;
+  e.odom_jump = jump;
   e.injected = injected;
   e.ess = ess;
   e.w_slow = w_slow_;
   e.w_fast = w_fast_;
   e.beams_used = static_cast<int>(ex_.size());
   e.match_score = matchScore(e.pose);
-  updateState(e.match_score, e.ellipse_major, std::sqrt(std::max(0.0, e.covariance(2, 2))), moved_update);
+  updateState(e.match_score, e.ellipse_major, std::sqrt(std::max(0.0, e.covariance(2, 2))), with_motion);
   e.state = state_;
+  if (state_ == State::Tracking || bad_updates_ >= P.lost_updates) rejoining_ = false;
+  if (jump) e.reason = jump_what + ": prediction skipped, cloud widened, " + toString(state_) + " until converged";
   last_ = e;
   return e;
 }

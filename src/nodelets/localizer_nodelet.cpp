@@ -4,9 +4,12 @@
 // composite_nav::Localizer (MRPT core, doc/LOCALIZER.md); this file maps the config, checks and
 // converts messages, looks up tf, serialises every core call under one mutex, and publishes.
 //
-// Bad input (malformed scans, scans older than the last, missing/late tf, bad maps, bad
-// initial poses) is dropped with an error throttled per cause that names the problem, counted
-// by cause in diagnostics, and never reaches the filter.
+// Bad input (malformed scans, scans in the map or odom frame, scans older than the last,
+// missing tf, absurd odometry, bad maps, absurd initial poses) is dropped with an error that
+// names the field and the value, throttled per distinct problem (one line per problem and 5 s),
+// counted by cause in diagnostics, and never reaches the filter. Scans wait (bounded, in stamp order) for
+// their odom -> base_link transform as amcl's tf2 message filter lets them; a clock jump back
+// restarts the time line (doc/LOCALIZER.md, "Bad input and faults").
 #include <composite_nav/LocalizerStatus.h>
 #include <composite_nav/LocalizerConfig.h>
 #include <diagnostic_updater/diagnostic_updater.h>
@@ -28,6 +31,9 @@
 #include <tf2_ros/transform_listener.h>
 
 #include <boost/make_shared.hpp>
+#include <algorithm>
+#include <atomic>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -80,9 +86,23 @@ Pose2 pose2FromTransform(const geometry_msgs::TransformStamped& t, double* roll,
   return p;
 }
 
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
 // Counters of dropped messages, by cause (the diagnostics list every key, zeros included).
-const char* const kCauses[] = {"scan_invalid",       "scan_out_of_order", "tf_odom",  "tf_laser",
-                               "scan_rejected_core", "map_invalid",       "initialpose_invalid"};
+const char* const kCauses[] = {"scan_invalid",       "scan_out_of_order", "scan_queue_full", "clock_jump",
+                               "tf_odom",            "tf_laser",          "scan_rejected_core",
+                               "map_invalid",        "initialpose_invalid"};
+
+// The initial-pose fields as the user wrote them, for the messages.
+const InitialPoseFields kParamFields{"~initial_pose_x", "~initial_pose_y", "~initial_pose_a",
+                                     "~initial_cov_xx", "~initial_cov_yy", "~initial_cov_aa"};
+const InitialPoseFields kMsgFields{"initialpose pose.pose.position.x", "initialpose pose.pose.position.y",
+                                   "initialpose yaw",                  "initialpose pose.covariance[0]",
+                                   "initialpose pose.covariance[7]",   "initialpose pose.covariance[35]"};
 }  // namespace
 
 class LocalizerNodelet : public nodelet::Nodelet {
@@ -103,6 +123,25 @@ class LocalizerNodelet : public nodelet::Nodelet {
       NODELET_ERROR("~transform_tolerance must be finite and >= 0 (got %g): using 0.1", transform_tolerance_);
       transform_tolerance_ = 0.1;
     }
+    // Scans wait for their odometry (tf2 message filter style): at most ~scan_queue_size of
+    // them, each at most ~scan_wait_max s of ROS time.
+    int queue_size = 20;
+    double wait_max = 1.0;
+    pnh.param("scan_queue_size", queue_size, 20);
+    pnh.param("scan_wait_max", wait_max, 1.0);
+    if (queue_size < 1 || queue_size > 1000) {
+      NODELET_ERROR("~scan_queue_size = %d must be in [1, 1000]: using 20", queue_size);
+      queue_size = 20;
+    }
+    if (!fin(wait_max) || wait_max < 0.0 || wait_max > 60.0) {
+      NODELET_ERROR("~scan_wait_max = %s s must be in [0, 60]: using 1.0", num(wait_max).c_str());
+      wait_max = 1.0;
+    }
+    ScanQueue<sensor_msgs::LaserScanConstPtr>::Config qc;
+    qc.capacity = static_cast<size_t>(queue_size);
+    qc.max_wait = std::max(wait_max, transform_tolerance_);
+    qc.jump_back = 1.0;
+    queue_.setConfig(qc);
     pnh.param("tf_broadcast", tf_broadcast_, true);
     pnh.param("first_map_only", first_map_only_, false);
     pnh.param("publish_map", publish_map_, true);
@@ -115,12 +154,16 @@ class LocalizerNodelet : public nodelet::Nodelet {
     pnh.param("initial_cov_xx", init_cov_[0], 0.5 * 0.5);
     pnh.param("initial_cov_yy", init_cov_[1], 0.5 * 0.5);
     pnh.param("initial_cov_aa", init_cov_[2], (M_PI / 12.0) * (M_PI / 12.0));
-    if (have_initial_ && !(fin(init_.x) && fin(init_.y) && fin(init_.yaw) && fin(init_cov_[0]) && init_cov_[0] >= 0 &&
-                           fin(init_cov_[1]) && init_cov_[1] >= 0 && fin(init_cov_[2]) && init_cov_[2] >= 0)) {
-      NODELET_ERROR("~initial_pose_* / ~initial_cov_* not finite or negative covariance: waiting for initialpose");
-      have_initial_ = false;
+    // The position is checked against the map when it arrives; everything else now.
+    if (have_initial_) {
+      const std::string bad = Localizer::checkInitialPose(nullptr, init_.x, init_.y, init_.yaw, init_cov_[0],
+                                                          init_cov_[1], init_cov_[2], kParamFields);
+      if (!bad.empty()) {
+        drop("initialpose_invalid", "ignoring the configured initial pose: " + bad +
+                                        "; waiting for initialpose or global_localization");
+        have_initial_ = false;
+      }
     }
-    pending_init_ = have_initial_;
 
     localizer_ = std::make_unique<Localizer>();
 
@@ -134,7 +177,14 @@ class LocalizerNodelet : public nodelet::Nodelet {
 
     diag_.setHardwareID("composite_nav_localizer");
     diag_.add("localizer", this, &LocalizerNodelet::diagnose);
-    diag_timer_ = nh.createTimer(ros::Duration(1.0), [this](const ros::TimerEvent&) { diag_.update(); });
+    // Wall-clock timer: a ROS timer (and the updater's own schedule) would stall for as long
+    // as ROS time went back; after a jump the updater is re-armed on the new time line.
+    diag_timer_ = nh.createSteadyTimer(ros::WallDuration(1.0), [this](const ros::SteadyTimerEvent&) {
+      if (diag_rearm_.exchange(false))
+        diag_.force_update();
+      else
+        diag_.update();
+    });
 
     config_ = LocalizerConfig::__getDefault__();
     reconfigure_ = std::make_unique<dynamic_reconfigure::Server<LocalizerConfig>>(reconfigure_mutex_, pnh);
@@ -161,6 +211,11 @@ class LocalizerNodelet : public nodelet::Nodelet {
     initialpose_sub_ = nh.subscribe("initialpose", 2, &LocalizerNodelet::onInitialPose, this);
     global_srv_ = nh.advertiseService("global_localization", &LocalizerNodelet::onGlobalLocalization, this);
     scan_sub_ = nh.subscribe("scan", 10, &LocalizerNodelet::onScan, this);
+    // Scans waiting for a late transform are retried here (the tf listener has its own thread).
+    queue_timer_ = nh.createSteadyTimer(ros::WallDuration(0.01), [this](const ros::SteadyTimerEvent&) {
+      std::lock_guard<std::mutex> lock(mutex_);
+      if (!queue_.empty()) drainLocked();
+    });
     NODELET_INFO("localizer: frames %s -> %s -> %s, transform_tolerance %.3f s, %s", global_frame_.c_str(),
                  odom_frame_.c_str(), base_frame_.c_str(), transform_tolerance_,
                  have_initial_ ? "initial pose from ~initial_pose_*" : "waiting for initialpose / global_localization");
@@ -184,17 +239,50 @@ class LocalizerNodelet : public nodelet::Nodelet {
   }
 
   // ------------------------------------------------------------------ helpers
-  // Error throttled per cause (5 s), message dropped and counted. Caller may hold mutex_ or not:
-  // the counters have their own lock.
+  // Message dropped and counted under `cause`; the error is throttled per distinct problem
+  // (the cause and the text with its numbers masked: one line per problem and 5 s, whichever
+  // call site, so a second bad field is reported while the first repeats). Caller may hold
+  // mutex_ or not: the counters have their own lock.
   void drop(const std::string& cause, const std::string& what) {
     std::lock_guard<std::mutex> lock(count_mutex_);
     ++dropped_[cause];
-    const ros::WallTime now = ros::WallTime::now();
-    auto it = last_log_.find(cause);
-    if (it == last_log_.end() || (now - it->second).toSec() >= 5.0) {
-      last_log_[cause] = now;
+    if (dueLocked("E " + cause + ": " + maskNumbers(what)))
       NODELET_ERROR("%s (%s, %lu so far)", what.c_str(), cause.c_str(), static_cast<unsigned long>(dropped_[cause]));
+  }
+  // A warning throttled the same way (events that are not drops: odometry jumps, not ready).
+  void warn(const std::string& cause, const std::string& what) {
+    std::lock_guard<std::mutex> lock(count_mutex_);
+    if (dueLocked("W " + cause + ": " + maskNumbers(what))) NODELET_WARN("%s", what.c_str());
+  }
+  // Called with count_mutex_ held: true (and the time noted) when `key` may log again.
+  bool dueLocked(const std::string& key) {
+    const ros::WallTime now = ros::WallTime::now();
+    auto it = last_log_.find(key);
+    if (it != last_log_.end() && (now - it->second).toSec() < 5.0) return false;
+    if (last_log_.size() > 1000) last_log_.clear();  // bounded, whatever the input
+    last_log_[key] = now;
+    return true;
+  }
+  // The text with every number that stands alone ("= 1e+300", "stamp 1003.2") replaced by '#';
+  // digits inside a name or an index ("covariance[7]", "base_link2") are kept.
+  static std::string maskNumbers(const std::string& s) {
+    std::string out;
+    out.reserve(s.size());
+    for (size_t i = 0; i < s.size();) {
+      const char prev = out.empty() ? ' ' : out.back();
+      const bool starts = std::isdigit(static_cast<unsigned char>(s[i])) &&
+                          !(std::isalnum(static_cast<unsigned char>(prev)) || prev == '_' || prev == '[');
+      if (!starts) {
+        out += s[i++];
+        continue;
+      }
+      if (!out.empty() && (out.back() == '-' || out.back() == '+')) out.pop_back();
+      while (i < s.size() && (std::isdigit(static_cast<unsigned char>(s[i])) || s[i] == '.' || s[i] == 'e' ||
+                              ((s[i] == '+' || s[i] == '-') && (s[i - 1] == 'e'))))
+        ++i;
+      out += '#';
     }
+    return out;
   }
 
   static nav_msgs::OccupancyGrid toMsg(const OccupancyGridData& g) {
@@ -213,6 +301,13 @@ class LocalizerNodelet : public nodelet::Nodelet {
 
   // Called with mutex_ held. Throws std::invalid_argument for a bad grid (filter untouched).
   void applyMap(const OccupancyGridData& g, const std::string& source) {
+    // The same map again (a latched topic re-sent, map_server restarted): nothing changes,
+    // neither the filter nor a pending initial pose.
+    if (localizer_->hasMap() && identical(localizer_->map()->data(), g)) {
+      ++maps_unchanged_;
+      NODELET_INFO("localizer: map from %s is identical to the current one: kept, filter untouched", source.c_str());
+      return;
+    }
     const LocalizerEstimate before = localizer_->last();
     const bool was_init = localizer_->state() != LocalizerState::Uninitialized;
     localizer_->setMap(g);
@@ -220,35 +315,65 @@ class LocalizerNodelet : public nodelet::Nodelet {
     laser_cache_.clear();
     NODELET_INFO("localizer: map from %s, %d x %d cells at %.3f m, origin (%.2f, %.2f, %.3f)", source.c_str(), g.width,
                  g.height, g.resolution, g.origin_x, g.origin_y, g.origin_yaw);
-    // A new map leaves the filter Uninitialized: restart at the last estimate (like amcl keeps its
-    // pose), else at a pending initial pose, else wait.
+    // A new map leaves the filter Uninitialized. Restart at the last estimate (like amcl keeps
+    // its pose); without one (no scan yet) at an initialpose received before the map, else as
+    // the filter was last initialised (initialpose, ~initial_pose_* or global), else at the
+    // configured initial pose, else wait.
     if (was_init && before.valid) {
-      pending_init_ = true;
-      pending_ = before.pose;
-      pending_cov_[0] = std::max(1e-4, before.covariance(0, 0));
-      pending_cov_[1] = std::max(1e-4, before.covariance(1, 1));
-      pending_cov_[2] = std::max(1e-4, before.covariance(2, 2));
-    } else if (pending_init_ && !have_pending_msg_) {
-      pending_ = init_;
-      pending_cov_[0] = init_cov_[0];
-      pending_cov_[1] = init_cov_[1];
-      pending_cov_[2] = init_cov_[2];
+      const double c[3] = {std::clamp(before.covariance(0, 0), 1e-4, Localizer::kMaxInitialVarXY),
+                           std::clamp(before.covariance(1, 1), 1e-4, Localizer::kMaxInitialVarXY),
+                           std::clamp(before.covariance(2, 2), 1e-4, Localizer::kMaxInitialVarYaw)};
+      initGaussianLocked(before.pose, c, "the last estimate", InitialPoseFields{});
+    } else if (have_pending_msg_) {
+      initGaussianLocked(pending_, pending_cov_, "initialpose received before the map", kMsgFields);
+    } else if (last_init_ == InitKind::Global) {
+      initGlobalLocked();
+    } else if (last_init_ == InitKind::Gaussian) {
+      initGaussianLocked(last_init_pose_, last_init_cov_, "the last initial pose", last_init_fields_);
+    } else if (have_initial_) {
+      initGaussianLocked(init_, init_cov_, "~initial_pose_*", kParamFields);
     }
-    if (pending_init_) initGaussianLocked(pending_, pending_cov_, "pending initial pose");
   }
 
-  // Called with mutex_ held.
-  bool initGaussianLocked(const Pose2& p, const double cov[3], const char* what) {
+  // Called with mutex_ held. Refuses (counted, filter untouched) what checkInitialPose refuses.
+  bool initGaussianLocked(const Pose2& p, const double cov[3], const char* what, const InitialPoseFields& fields) {
+    const std::string bad =
+        Localizer::checkInitialPose(localizer_->map(), p.x, p.y, p.yaw, cov[0], cov[1], cov[2], fields);
+    if (!bad.empty()) {
+      drop("initialpose_invalid", std::string("initial pose from ") + what + " rejected: " + bad);
+      return false;
+    }
     try {
       localizer_->initGaussian(p.x, p.y, p.yaw, cov[0], cov[1], cov[2]);
     } catch (const std::exception& e) {
-      drop("initialpose_invalid", std::string("initial pose rejected by the filter: ") + e.what());
+      drop("initialpose_invalid", std::string("initial pose from ") + what + " rejected by the filter: " + e.what());
       return false;
     }
-    pending_init_ = have_pending_msg_ = false;
+    have_pending_msg_ = false;
+    last_init_ = InitKind::Gaussian;
+    last_init_pose_ = p;
+    std::copy(cov, cov + 3, last_init_cov_);
+    last_init_fields_ = fields;
     ++inits_;
     NODELET_INFO("localizer: initialised from %s at (%.3f, %.3f, %.3f) std (%.3f m, %.3f m, %.3f rad)", what, p.x,
                  p.y, p.yaw, std::sqrt(cov[0]), std::sqrt(cov[1]), std::sqrt(cov[2]));
+    publishCloud(ros::Time::now());
+    return true;
+  }
+
+  // Called with mutex_ held.
+  bool initGlobalLocked() {
+    try {
+      localizer_->initGlobal();
+    } catch (const std::exception& e) {
+      NODELET_ERROR("global_localization failed: %s", e.what());
+      return false;
+    }
+    have_pending_msg_ = false;
+    last_init_ = InitKind::Global;
+    ++inits_;
+    NODELET_INFO("localizer: global localization, %d particles over the free space",
+                 static_cast<int>(localizer_->particles().size()));
     publishCloud(ros::Time::now());
     return true;
   }
@@ -308,23 +433,26 @@ class LocalizerNodelet : public nodelet::Nodelet {
       problem = "position not finite";
     else if (!quatToRpy(pp.orientation, &r, &p, &yaw))
       problem = "orientation not finite or zero quaternion";
-    else if (!fin(c[0]) || !fin(c[7]) || !fin(c[35]) || c[0] < 0 || c[7] < 0 || c[35] < 0)
-      problem = "covariance x/y/yaw diagonal not finite or negative";
+    std::lock_guard<std::mutex> lock(mutex_);
+    // Bounds (finite; within the map plus a margin once there is one; variances in (0, 100] m^2
+    // and (0, (2 pi)^2] rad^2): a covariance of 1e300 would scatter the particles to 1e150 m.
+    if (problem.empty())
+      problem = Localizer::checkInitialPose(localizer_->map(), pp.position.x, pp.position.y, yaw, c[0], c[7], c[35],
+                                            kMsgFields);
     if (!problem.empty()) {
       drop("initialpose_invalid", "dropping initialpose: " + problem + " (filter untouched)");
       return;
     }
-    std::lock_guard<std::mutex> lock(mutex_);
-    pending_ = Pose2{pp.position.x, pp.position.y, yaw};
-    pending_cov_[0] = c[0];
-    pending_cov_[1] = c[7];
-    pending_cov_[2] = c[35];
+    const Pose2 pose{pp.position.x, pp.position.y, yaw};
+    const double cov[3] = {c[0], c[7], c[35]};
     if (!localizer_->hasMap()) {
-      pending_init_ = have_pending_msg_ = true;
+      pending_ = pose;
+      std::copy(cov, cov + 3, pending_cov_);
+      have_pending_msg_ = true;
       NODELET_WARN("initialpose received before a map: applied when the map arrives");
       return;
     }
-    initGaussianLocked(pending_, pending_cov_, "initialpose");
+    initGaussianLocked(pose, cov, "initialpose", kMsgFields);
   }
 
   bool onGlobalLocalization(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
@@ -333,34 +461,21 @@ class LocalizerNodelet : public nodelet::Nodelet {
       NODELET_ERROR("global_localization: no map yet");
       return false;
     }
-    try {
-      localizer_->initGlobal();
-    } catch (const std::exception& e) {
-      NODELET_ERROR("global_localization failed: %s", e.what());
-      return false;
-    }
-    pending_init_ = have_pending_msg_ = false;
-    ++inits_;
-    NODELET_INFO("localizer: global localization, %d particles over the free space",
-                 static_cast<int>(localizer_->particles().size()));
-    publishCloud(ros::Time::now());
-    return true;
+    return initGlobalLocked();
   }
 
   // ------------------------------------------------------------------ scans
-  // Laser pose in base_link, cached per frame (the mounting is static). Outside mutex_.
+  // Laser pose in base_link, cached per frame (the mounting is static). Called with mutex_
+  // held, once the transform is known to be there (no waiting).
   bool laserPose(const std::string& frame, Pose2* out, std::string* err) {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      auto it = laser_cache_.find(frame);
-      if (it != laser_cache_.end()) {
-        *out = it->second;
-        return true;
-      }
+    auto it = laser_cache_.find(frame);
+    if (it != laser_cache_.end()) {
+      *out = it->second;
+      return true;
     }
     geometry_msgs::TransformStamped t;
     try {
-      t = tf_buffer_->lookupTransform(base_frame_, frame, ros::Time(0), ros::Duration(transform_tolerance_));
+      t = tf_buffer_->lookupTransform(base_frame_, frame, ros::Time(0));
     } catch (const tf2::TransformException& e) {
       *err = "no tf " + base_frame_ + " -> " + frame + ": " + e.what();
       return false;
@@ -369,7 +484,8 @@ class LocalizerNodelet : public nodelet::Nodelet {
     bool ok = false;
     const Pose2 p = pose2FromTransform(t, &roll, &pitch, &ok);
     if (!ok) {
-      *err = "tf " + base_frame_ + " -> " + frame + " is not finite";
+      *err = "tf " + base_frame_ + " -> " + frame + " is not finite (x = " + num(t.transform.translation.x) +
+             ", y = " + num(t.transform.translation.y) + ")";
       return false;
     }
     if (std::abs(roll) > 0.1 || std::abs(pitch) > 0.1) {
@@ -380,10 +496,22 @@ class LocalizerNodelet : public nodelet::Nodelet {
       *err = b;
       return false;
     }
-    std::lock_guard<std::mutex> lock(mutex_);
     laser_cache_[frame] = p;
     *out = p;
     return true;
+  }
+
+  static ScanInput scanInput(const sensor_msgs::LaserScan& msg) {
+    ScanInput in;
+    in.ranges = msg.ranges.empty() ? nullptr : msg.ranges.data();
+    in.n = msg.ranges.size();
+    in.angle_min = msg.angle_min;
+    in.angle_max = msg.angle_max;
+    in.angle_increment = msg.angle_increment;
+    in.range_min = msg.range_min;
+    in.range_max = msg.range_max;
+    in.stamp = msg.header.stamp.toSec();
+    return in;
   }
 
   void onScan(const sensor_msgs::LaserScanConstPtr& msg) {
@@ -391,92 +519,149 @@ class LocalizerNodelet : public nodelet::Nodelet {
       std::lock_guard<std::mutex> lock(count_mutex_);
       ++scans_received_;
     }
-    ScanInput in;
-    in.ranges = msg->ranges.empty() ? nullptr : msg->ranges.data();
-    in.n = msg->ranges.size();
-    in.angle_min = msg->angle_min;
-    in.angle_max = msg->angle_max;
-    in.angle_increment = msg->angle_increment;
-    in.range_min = msg->range_min;
-    in.range_max = msg->range_max;
-    in.stamp = msg->header.stamp.toSec();
+    const ScanInput in = scanInput(*msg);
     std::string bad = Localizer::checkScan(in);
-    if (bad.empty() && msg->header.frame_id.empty()) bad = "empty frame_id";
+    const std::string frame = stripSlash(msg->header.frame_id);
+    if (bad.empty() && frame.empty()) bad = "empty frame_id";
+    // A scan is taken in a sensor frame: base_link -> map would go through the map -> odom
+    // this node publishes (the scan would correct the filter with its own estimate).
+    if (bad.empty() && (frame == global_frame_ || frame == odom_frame_))
+      bad = "frame_id '" + msg->header.frame_id + "' is the " +
+            (frame == global_frame_ ? "global frame (~global_frame_id)" : "odometry frame (~odom_frame_id)") +
+            ": a scan must be in a sensor frame";
     if (bad.empty() && msg->header.stamp.isZero()) bad = "zero stamp";
     if (!bad.empty()) {
       drop("scan_invalid", "dropping scan: " + bad);
       return;
     }
-    const ros::Time stamp = msg->header.stamp;
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!last_scan_stamp_.isZero() && stamp <= last_scan_stamp_) {
-        char b[160];
-        std::snprintf(b, sizeof b, "dropping scan: stamp %.3f is not newer than the last one %.3f", stamp.toSec(),
-                      last_scan_stamp_.toSec());
-        drop("scan_out_of_order", b);
-        return;
-      }
-      // Not ready: the scan is fine but there is nothing to estimate yet; localizer_status
-      // says so (valid = false) so the fusion sees the laser as unusable at scan rate.
-      std::string not_ready;
-      if (!localizer_->hasMap())
-        not_ready = "no map";
-      else if (localizer_->state() == LocalizerState::Uninitialized)
-        not_ready = "not initialised: waiting for initialpose or global_localization";
-      if (!not_ready.empty()) {
-        last_scan_stamp_ = stamp;
-        ++not_ready_;
-        NODELET_WARN_THROTTLE(10, "localizer: %s", not_ready.c_str());
-        LocalizerStatus y;
-        y.header.stamp = stamp;
-        y.header.frame_id = global_frame_;
-        y.valid = false;
-        y.reason = not_ready;
-        y.state = LocalizerStatus::STATE_UNINITIALIZED;
-        y.ellipse_major = y.ellipse_minor = y.ellipse_angle = y.match_score = NAN;
-        status_pub_.publish(y);
-        return;
-      }
+    std::lock_guard<std::mutex> lock(mutex_);
+    const double now = ros::Time::now().toSec();
+    const double stamp = msg->header.stamp.toSec();
+    const double newest = queue_.newestStamp();
+    std::vector<sensor_msgs::LaserScanConstPtr> evicted, flushed;
+    const auto pushed = queue_.push(stamp, now, msg, &evicted, &flushed);
+    if (pushed == ScanQueue<sensor_msgs::LaserScanConstPtr>::Pushed::OutOfOrder) {
+      drop("scan_out_of_order",
+           "dropping scan: stamp " + num(stamp) + " is not newer than the last one " + num(newest));
+    } else if (pushed == ScanQueue<sensor_msgs::LaserScanConstPtr>::Pushed::ClockJumpBack) {
+      onClockJumpLocked(stamp, newest, now);
+      for (size_t k = 0; k < flushed.size(); ++k)
+        drop("clock_jump", "dropping scan of the old time line after a clock jump back");
     }
+    for (const auto& m : evicted)
+      drop("scan_queue_full", "dropping scan " + num(m->header.stamp.toSec()) + ": " +
+                                  std::to_string(queue_.config().capacity) +
+                                  " newer scans are waiting for odometry (~scan_queue_size)");
+    last_now_ = now;
+    drainLocked();
+  }
 
+  // Called with mutex_ held. ROS time went back (a bag loop, a simulator restart): forget the
+  // old time line with one warning; the filter and its pose are kept, the odometry decides
+  // (continuous: tracking goes on; a jump: the core handles it as one). The tf buffer: under
+  // use_sim_time the tf2 listener clears it itself when /clock goes back, before it inserts
+  // the first transform of the new line (clearing it here too could drop that one); with wall
+  // time the stamps went back on their own, so it is cleared here.
+  void onClockJumpLocked(double stamp, double newest, double now) {
+    ++clock_jumps_;
+    diag_rearm_ = true;
+    const bool sim = ros::Time::isSimTime();
+    if (!sim) tf_buffer_->clear();
+    localizer_->resetClock();
+    warn("clock_jump", "localizer: ROS time jumped back (scan stamp " + num(stamp) + " after " + num(newest) +
+                           ", now " + num(now) + " after " + num(last_now_) + "): " +
+                           (sim ? "the tf listener clears its buffer" : "tf buffer cleared") +
+                           ", time line restarted, filter kept (" + std::to_string(clock_jumps_) +
+                           " clock jumps so far)");
+  }
+
+  // Called with mutex_ held: true when the filter would use a scan now (else it is reported
+  // not ready at once, without waiting for tf).
+  bool filterReadyLocked() const {
+    return localizer_->hasMap() && localizer_->state() != LocalizerState::Uninitialized;
+  }
+
+  // Called with mutex_ held. Processes the waiting scans whose transforms are there, oldest
+  // first; expires those that waited longer than the limit.
+  void drainLocked() {
+    const double now = ros::Time::now().toSec();
+    auto ready = [&](double stamp, const sensor_msgs::LaserScanConstPtr& m) {
+      if (!filterReadyLocked()) return true;
+      const std::string frame = stripSlash(m->header.frame_id);
+      if (!laser_cache_.count(frame) && !tf_buffer_->canTransform(base_frame_, frame, ros::Time(0))) return false;
+      return tf_buffer_->canTransform(odom_frame_, base_frame_, m->header.stamp);
+    };
+    auto expire = [&](const sensor_msgs::LaserScanConstPtr& m) {
+      const std::string frame = stripSlash(m->header.frame_id);
+      std::string err;
+      const double waited = queue_.config().max_wait;
+      if (!laser_cache_.count(frame) && !tf_buffer_->canTransform(base_frame_, frame, ros::Time(0), &err)) {
+        drop("tf_laser", "dropping scan: no tf " + base_frame_ + " -> " + frame + " within " + num(waited) +
+                             " s (~scan_wait_max): " + err);
+        return;
+      }
+      tf_buffer_->canTransform(odom_frame_, base_frame_, m->header.stamp, &err);
+      drop("tf_odom", "dropping scan: no tf " + odom_frame_ + " -> " + base_frame_ + " at the scan stamp " +
+                          num(m->header.stamp.toSec()) + " within " + num(waited) + " s (~scan_wait_max): " + err);
+    };
+    auto take = [&](const sensor_msgs::LaserScanConstPtr& m) { processScanLocked(m); };
+    queue_.drain(now, ready, take, expire);
+  }
+
+  // Called with mutex_ held, with the transforms available.
+  void processScanLocked(const sensor_msgs::LaserScanConstPtr& msg) {
+    const ros::Time stamp = msg->header.stamp;
+    // Not ready: the scan is fine but there is nothing to estimate yet; localizer_status
+    // says so (valid = false) so the fusion sees the laser as unusable at scan rate.
+    std::string not_ready;
+    if (!localizer_->hasMap())
+      not_ready = "no map";
+    else if (localizer_->state() == LocalizerState::Uninitialized)
+      not_ready = "not initialised: waiting for initialpose or global_localization";
+    if (!not_ready.empty()) {
+      ++not_ready_;
+      warn("not_ready", "localizer: " + not_ready);
+      publishInvalid(stamp, not_ready);
+      return;
+    }
     Pose2 laser;
     std::string err;
-    if (!laserPose(msg->header.frame_id, &laser, &err)) {
+    if (!laserPose(stripSlash(msg->header.frame_id), &laser, &err)) {
       drop("tf_laser", "dropping scan: " + err);
       return;
     }
     geometry_msgs::TransformStamped t;
     try {
-      // amcl-style: wait up to transform_tolerance for odometry at the scan stamp.
-      t = tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp, ros::Duration(transform_tolerance_));
+      t = tf_buffer_->lookupTransform(odom_frame_, base_frame_, stamp);
     } catch (const tf2::TransformException& e) {
-      drop("tf_odom", "dropping scan: no tf " + odom_frame_ + " -> " + base_frame_ + " at the scan stamp within " +
-                          std::to_string(transform_tolerance_) + " s: " + e.what());
+      drop("tf_odom", "dropping scan: no tf " + odom_frame_ + " -> " + base_frame_ + " at the scan stamp " +
+                          num(stamp.toSec()) + ": " + e.what());
       return;
     }
     double roll = 0, pitch = 0;
     bool ok = false;
     const Pose2 odom = pose2FromTransform(t, &roll, &pitch, &ok);
     if (!ok) {
-      drop("tf_odom", "dropping scan: tf " + odom_frame_ + " -> " + base_frame_ + " is not finite");
+      drop("tf_odom", "dropping scan: tf " + odom_frame_ + " -> " + base_frame_ + " is not finite (x = " +
+                          num(t.transform.translation.x) + ", y = " + num(t.transform.translation.y) + ")");
       return;
     }
 
-    std::lock_guard<std::mutex> lock(mutex_);
-    if (!last_scan_stamp_.isZero() && stamp <= last_scan_stamp_) {
-      drop("scan_out_of_order", "dropping scan: not newer than the last one");
-      return;
-    }
+    const ScanInput in = scanInput(*msg);
     const ros::WallTime w0 = ros::WallTime::now();
     const LocalizerEstimate e = localizer_->update(odom, in, laser);
     const double ms = (ros::WallTime::now() - w0).toSec() * 1e3;
     if (!e.valid) {
-      // The core rejected it (e.g. no valid return among the selected beams); filter untouched.
+      // The core refused it (absurd odometry, no valid return among the selected beams, a
+      // failed step); the filter is as it was. Say so at scan rate, as while not ready.
       drop("scan_rejected_core", "dropping scan: " + e.reason);
+      publishInvalid(stamp, e.reason);
       return;
     }
-    last_scan_stamp_ = stamp;
+    if (e.odom_jump) {
+      ++odom_jumps_;
+      warn("odom_jump", "localizer: " + e.reason);
+    }
     ++accepted_;
     if (e.filter_updated) {
       ++filter_updates_;
@@ -488,7 +673,30 @@ class LocalizerNodelet : public nodelet::Nodelet {
   }
 
   // Called with mutex_ held.
+  void publishInvalid(const ros::Time& stamp, const std::string& reason) {
+    LocalizerStatus y;
+    y.header.stamp = stamp;
+    y.header.frame_id = global_frame_;
+    y.valid = false;
+    y.reason = reason;
+    y.state = static_cast<uint8_t>(localizer_->state());
+    y.ellipse_major = y.ellipse_minor = y.ellipse_angle = y.match_score = NAN;
+    status_pub_.publish(y);
+  }
+
+  // Called with mutex_ held.
   void publish(const LocalizerEstimate& e, const ros::Time& stamp) {
+    auto y = boost::make_shared<LocalizerStatus>();
+    y->header.stamp = stamp;
+    y->header.frame_id = global_frame_;
+    ros_conv::toMsg(e, y.get());
+    // The core never returns a valid non-finite estimate; nothing non-finite leaves this node.
+    const std::string nf = ros_conv::checkStatus(*y);
+    if (!nf.empty() || !fin(e.map_to_odom.x) || !fin(e.map_to_odom.y) || !fin(e.map_to_odom.yaw)) {
+      drop("scan_rejected_core",
+           "not publishing the estimate: " + (nf.empty() ? std::string("map -> odom not finite") : nf));
+      return;
+    }
     // map -> odom, future-dated by transform_tolerance like amcl; republished on every accepted scan.
     if (tf_broadcast_) {
       geometry_msgs::TransformStamped tr;
@@ -511,11 +719,6 @@ class LocalizerNodelet : public nodelet::Nodelet {
     for (int i = 0; i < 3; ++i)
       for (int j = 0; j < 3; ++j) pose->pose.covariance[idx[i] * 6 + idx[j]] = e.covariance(i, j);
     pose_pub_.publish(pose);
-
-    auto y = boost::make_shared<LocalizerStatus>();
-    y->header.stamp = stamp;
-    y->header.frame_id = global_frame_;
-    ros_conv::toMsg(e, y.get());
     status_pub_.publish(y);
 
     if (e.filter_updated) publishCloud(stamp);
@@ -564,6 +767,10 @@ class LocalizerNodelet : public nodelet::Nodelet {
     stat.add("scans while not ready", not_ready_);
     stat.add("initialisations", inits_);
     stat.add("maps applied", maps_applied_);
+    stat.add("maps unchanged (identical, kept)", maps_unchanged_);
+    stat.add("odometry jumps", odom_jumps_);
+    stat.add("clock jumps back", clock_jumps_);
+    stat.add("scans waiting for tf", static_cast<uint64_t>(queue_.size()));
     stat.add("reconfigures applied", reconfigure_count_);
     stat.add("reconfigures rejected", reconfigure_rejected_);
     std::lock_guard<std::mutex> lock2(count_mutex_);
@@ -584,14 +791,22 @@ class LocalizerNodelet : public nodelet::Nodelet {
   LocalizerConfig config_;  // last accepted
   LocalizerEstimate last_;
   std::map<std::string, Pose2> laser_cache_;
-  ros::Time last_scan_stamp_;
+  ScanQueue<sensor_msgs::LaserScanConstPtr> queue_;  // scans waiting for their odometry
+  double last_now_ = 0.0;                             // ROS time at the last scan (for the warning)
   std::string odom_frame_, base_frame_, global_frame_;
   double transform_tolerance_ = 0.1;
   bool tf_broadcast_ = true, first_map_only_ = false, publish_map_ = true;
-  bool have_initial_ = false, pending_init_ = false, have_pending_msg_ = false;
+  // ~initial_pose_* (have_initial_), an initialpose received before the map (have_pending_msg_),
+  // and how the filter was last initialised (re-applied when a new map arrives before a scan).
+  bool have_initial_ = false, have_pending_msg_ = false;
   Pose2 init_, pending_;
   double init_cov_[3] = {0.25, 0.25, 0.0685}, pending_cov_[3] = {0.25, 0.25, 0.0685};
-  uint64_t accepted_ = 0, filter_updates_ = 0, not_ready_ = 0, inits_ = 0, maps_applied_ = 0;
+  enum class InitKind { None, Gaussian, Global } last_init_ = InitKind::None;
+  Pose2 last_init_pose_;
+  double last_init_cov_[3] = {0.25, 0.25, 0.0685};
+  InitialPoseFields last_init_fields_;
+  uint64_t accepted_ = 0, filter_updates_ = 0, not_ready_ = 0, inits_ = 0, maps_applied_ = 0, maps_unchanged_ = 0;
+  uint64_t odom_jumps_ = 0, clock_jumps_ = 0;
   uint64_t reconfigure_count_ = 0, reconfigure_rejected_ = 0, scans_received_ = 0;
   double last_update_ms_ = 0.0, max_update_ms_ = 0.0;
   std::map<std::string, uint64_t> dropped_;
@@ -605,7 +820,8 @@ class LocalizerNodelet : public nodelet::Nodelet {
   ros::Subscriber scan_sub_, map_sub_, initialpose_sub_;
   ros::ServiceServer global_srv_;
   diagnostic_updater::Updater diag_;
-  ros::Timer diag_timer_;
+  ros::SteadyTimer diag_timer_, queue_timer_;
+  std::atomic<bool> diag_rearm_{false};  // set at a clock jump back
   std::unique_ptr<dynamic_reconfigure::Server<LocalizerConfig>> reconfigure_;
 };
 

@@ -70,6 +70,13 @@ Parameters (private):
                  least min_back, among the messages received after that, timed by header stamp from
                  the first /clock value after the jump
     unique_stamps: {topic, type, from, to}: no two messages stamped in [from, to) share a stamp
+    localizer_pose: {topic (composite_nav/LocalizerStatus), truth_topic (nav_msgs/Odometry stamped on
+                 the scans' clock, which may jump back), max_tracking_error (m), max_final_error (m),
+                 final_state (2, Tracking), min_valid (1)}: every valid status has a finite pose and
+                 covariance; every valid one in state Tracking lies within max_tracking_error of the
+                 truth at its stamp (each stream is split into time lines where its stamps go back by
+                 more than 1 s, and matched within the same one); the last valid status is in
+                 final_state and within max_final_error
 """
 import math
 import sys
@@ -270,6 +277,30 @@ class Checker(unittest.TestCase):
                         s["msgs"].append((time.time(), m.header.stamp.to_sec(), m))
                 rospy.Subscriber("/clock", Clock, on_clock, queue_size=1000)
                 rospy.Subscriber(c["topic"], self._msg_class(c["type"]), on_msg, queue_size=1000)
+            elif kind == "localizer_pose":
+                from composite_nav.msg import LocalizerStatus
+                s["truth"] = []
+                s["lines"] = {"msgs": [-float("inf"), 0], "truth": [-float("inf"), 0]}  # newest stamp, line
+
+                def timeline(key, t, s=s):
+                    ln = s["lines"][key]
+                    if t < ln[0] - 1.0:  # the clock went back: a new time line
+                        ln[1] += 1
+                        ln[0] = t
+                    else:
+                        ln[0] = max(ln[0], t)
+                    return ln[1]
+
+                def on_status(m, s=s):
+                    t = m.header.stamp.to_sec()
+                    s["msgs"].append((timeline("msgs", t), t, m))
+
+                def on_truth(m, s=s):
+                    t = m.header.stamp.to_sec()
+                    p = m.pose.pose.position
+                    s["truth"].append((timeline("truth", t), t, p.x, p.y))
+                rospy.Subscriber(c["topic"], LocalizerStatus, on_status, queue_size=1000)
+                rospy.Subscriber(c["truth_topic"], Odometry, on_truth, queue_size=1000)
             else:
                 self.fail("unknown check kind %r" % kind)
             state.append(s)
@@ -389,6 +420,8 @@ class Checker(unittest.TestCase):
                 self.check_dwell(c, s)
             elif kind == "param":
                 self.assertEqual(rospy.get_param(c["name"], None), c["equals"], "parameter %s" % c["name"])
+            elif kind == "localizer_pose":
+                self.check_localizer_pose(c, s)
             elif kind == "plugin":
                 import subprocess
                 out = subprocess.run(["rospack", "plugins", "--attrib=plugin", c["base"]], capture_output=True,
@@ -656,6 +689,53 @@ class Checker(unittest.TestCase):
         self._check_windows(c, lambda w: [m for (t, m) in after if w["from"] <= t - t_new < w["to"]],
                             "time_jump %s" % c["topic"])
 
+
+    def check_localizer_pose(self, c, s):
+        msgs, truth = list(s["msgs"]), list(s["truth"])
+        by_line = {}
+        for (ln, t, x, y) in truth:
+            by_line.setdefault(ln, []).append((t, x, y))
+        for v in by_line.values():
+            v.sort()
+
+        def truth_at(ln, t, tol=0.05):
+            import bisect
+            v = by_line.get(ln, [])
+            i = bisect.bisect_left(v, (t, -float("inf"), -float("inf")))
+            best = min((v[j] for j in (i - 1, i) if 0 <= j < len(v)), key=lambda e: abs(e[0] - t), default=None)
+            return best if best is not None and abs(best[0] - t) <= tol else None
+
+        valid = [(ln, t, m) for (ln, t, m) in msgs if m.valid]
+        bad_numbers = [round(t, 3) for (ln, t, m) in valid
+                       if not all(math.isfinite(v) for v in [m.pose.x, m.pose.y, m.pose.theta] + list(m.covariance))]
+        wrong, matched, worst, t_worst = [], 0, 0.0, None
+        for (ln, t, m) in valid:
+            if m.state != 2:
+                continue
+            g = truth_at(ln, t)
+            if g is None:
+                continue
+            matched += 1
+            e = math.hypot(m.pose.x - g[1], m.pose.y - g[2])
+            if e > worst:
+                worst, t_worst = e, t
+            if e > c["max_tracking_error"]:
+                wrong.append((round(t, 3), round(e, 3)))
+        rospy.loginfo("localizer_pose %s: %d statuses, %d valid, %d time lines, %d Tracking matched to the truth, "
+                      "worst error %.3f m (at %s), %d beyond %.2f m %s, non-finite %s", c["topic"], len(msgs),
+                      len(valid), 1 + max([ln for (ln, t, m) in msgs], default=0), matched, worst, t_worst, len(wrong),
+                      c["max_tracking_error"], wrong[:5], bad_numbers[:5])
+        self.assertGreaterEqual(len(valid), c.get("min_valid", 1), "too few valid %s" % c["topic"])
+        self.assertFalse(bad_numbers, "valid statuses with non-finite numbers at %s" % bad_numbers[:5])
+        self.assertGreater(matched, 0, "no Tracking status matched the truth")
+        self.assertFalse(wrong, "Tracking away from the truth (stamp, error): %s" % wrong[:5])
+        ln, t, m = valid[-1]
+        g = truth_at(ln, t)
+        self.assertIsNotNone(g, "the last valid status has no truth")
+        e = math.hypot(m.pose.x - g[1], m.pose.y - g[2])
+        rospy.loginfo("localizer_pose: last valid status at %.3f: state %d, error %.3f m (%s)", t, m.state, e, m.reason)
+        self.assertEqual(m.state, c.get("final_state", 2), "final state: %s" % m.reason)
+        self.assertLessEqual(e, c["max_final_error"], "final error")
 
 if __name__ == "__main__":
     rospy.init_node("composite_nav_checker")
