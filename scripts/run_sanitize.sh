@@ -22,8 +22,9 @@ export ASAN_OPTIONS="detect_leaks=0:abort_on_error=0:halt_on_error=1"
 export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 passed=0; failed=0
 for t in "$BUILD"/devel/lib/composite_nav/test_*; do
-  [ -x "$t" ] || continue
   name="$(basename "$t")"
+  case "$name" in *.py) continue ;; esac  # devel-space wrappers of the package's scripts
+  [ -x "$t" ] || continue
   if "$t" --gtest_brief=1 >"$BUILD/$name.log" 2>&1 && ! grep -qE "runtime error|ERROR: AddressSanitizer" "$BUILD/$name.log"; then
     n=$(grep -oE "^\[  PASSED  \] [0-9]+" "$BUILD/$name.log" | grep -oE "[0-9]+$" || echo 0)
     passed=$((passed + n)); echo "[sanitize] $name: $n passed, clean"
