@@ -8,15 +8,6 @@
 namespace composite_nav {
 namespace ros_conv {
 
-namespace {
-template <class... T>
-std::string str(const T&... parts) {
-  std::ostringstream os;
-  (os << ... << parts);
-  return os.str();
-}
-}  // namespace
-
 InputProblem checkImage(const sensor_msgs::Image& msg) {
   namespace enc = sensor_msgs::image_encodings;
   int channels = 0;
@@ -28,23 +19,23 @@ InputProblem checkImage(const sensor_msgs::Image& msg) {
     channels = 4;
   else
     return {"unsupported encoding", "'" + msg.encoding + "' (need bgr8, rgb8, mono8, bgra8 or rgba8)"};
-  if (msg.width == 0 || msg.height == 0) return {"zero size", str(msg.width, "x", msg.height)};
+  if (msg.width == 0 || msg.height == 0) return {"zero size", joined(msg.width, "x", msg.height)};
   if (msg.step < msg.width * static_cast<uint32_t>(channels))
-    return {"step smaller than width x channels", str("step ", msg.step, ", width*channels ", msg.width * channels)};
+    return {"step smaller than width x channels", joined("step ", msg.step, ", width*channels ", msg.width * channels)};
   if (static_cast<size_t>(msg.step) * msg.height != msg.data.size())
     return {"data size not step x height",
-            str("step*height = ", static_cast<size_t>(msg.step) * msg.height, ", data size ", msg.data.size())};
+            joined("step*height = ", static_cast<size_t>(msg.step) * msg.height, ", data size ", msg.data.size())};
   return {};
 }
 
 InputProblem checkCameraInfo(const sensor_msgs::CameraInfo& msg) {
   // Causes are fixed phrases; the detail names camera_info, the field and the value.
   for (int i = 0; i < 9; ++i)
-    if (!std::isfinite(msg.K[i])) return {"K has a non-finite entry", str("camera_info K[", i, "] = ", msg.K[i])};
+    if (!std::isfinite(msg.K[i])) return {"K has a non-finite entry", joined("camera_info K[", i, "] = ", msg.K[i])};
   if (!(msg.K[0] > 0) || !(msg.K[4] > 0))
-    return {"fx or fy <= 0", str("camera_info fx = ", msg.K[0], ", fy = ", msg.K[4], " (uncalibrated camera?)")};
+    return {"fx or fy <= 0", joined("camera_info fx = ", msg.K[0], ", fy = ", msg.K[4], " (uncalibrated camera?)")};
   if (msg.width == 0 || msg.height == 0)
-    return {"zero width or height", str("camera_info ", msg.width, "x", msg.height)};
+    return {"zero width or height", joined("camera_info ", msg.width, "x", msg.height)};
   // Beyond these no pixel of the frame images the floor at a usable angle, and the
   // homography built from them loses its precision (fx = 1e300 passed every other check and
   // made every later frame invalid).
@@ -62,10 +53,10 @@ InputProblem checkCameraInfo(const sensor_msgs::CameraInfo& msg) {
   };
   for (const auto& b : bounds)
     if (!(b.value <= b.hi && (b.open_lo ? b.value > b.lo : b.value >= b.lo)))
-      return {b.cause, str("camera_info ", b.name, " = ", b.value, " (", msg.width, "x", msg.height, " image: allowed ",
+      return {b.cause, joined("camera_info ", b.name, " = ", b.value, " (", msg.width, "x", msg.height, " image: allowed ",
                            b.open_lo ? "(" : "[", b.lo, ", ", b.hi, "])")};
   for (size_t i = 0; i < msg.D.size(); ++i)
-    if (!std::isfinite(msg.D[i])) return {"D has a non-finite entry", str("camera_info D[", i, "] = ", msg.D[i])};
+    if (!std::isfinite(msg.D[i])) return {"D has a non-finite entry", joined("camera_info D[", i, "] = ", msg.D[i])};
   const auto model = parseDistortionModel(msg.distortion_model);
   if (!model)
     return {"distortion_model not supported", "camera_info distortion_model '" + msg.distortion_model +
@@ -76,7 +67,7 @@ InputProblem checkCameraInfo(const sensor_msgs::CameraInfo& msg) {
     for (double d : msg.D)
       if (d != 0.0) return {"D non-zero without distortion_model", "camera_info D is non-zero, distortion_model empty"};
   } else if (msg.D.size() != distortionCoefficientCount(*model)) {
-    return {"D length does not fit distortion_model", str("camera_info D has ", msg.D.size(), " coefficients, ",
+    return {"D length does not fit distortion_model", joined("camera_info D has ", msg.D.size(), " coefficients, ",
                                                           msg.distortion_model, " needs ",
                                                           distortionCoefficientCount(*model))};
   }
@@ -103,11 +94,11 @@ void applyCameraInfo(const sensor_msgs::CameraInfo& msg, CameraModel* cam) {
 InputProblem StampGate::check(const ros::Time& stamp, double now) const {
   if (stamp.isZero()) return {"zero stamp", "(an unstamped driver?)"};
   if (stamp.toSec() > now + kFutureStampTolerance)
-    return {"stamp in the future", str(std::fixed, "stamp ", stamp.toSec(), ", now ", now)};
+    return {"stamp in the future", joined(std::fixed, "stamp ", stamp.toSec(), ", now ", now)};
   if (!last_.isZero() && stamp < last_)
-    return {"stamp older than the last", str(std::fixed, "stamp ", stamp.toSec(), ", last ", last_.toSec())};
+    return {"stamp older than the last", joined(std::fixed, "stamp ", stamp.toSec(), ", last ", last_.toSec())};
   if (refuse_equal_ && !last_.isZero() && stamp == last_)
-    return {"stamp equal to the last", str(std::fixed, "stamp ", stamp.toSec(), " (a duplicated message)")};
+    return {"stamp equal to the last", joined(std::fixed, "stamp ", stamp.toSec(), " (a duplicated message)")};
   return {};
 }
 

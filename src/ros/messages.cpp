@@ -13,12 +13,6 @@ bool finite(double x) { return std::isfinite(x); }
 bool unitInterval(double x) { return std::isfinite(x) && x >= 0.0 && x <= 1.0; }
 constexpr double kMaxLateralOffset = 10.0;  // m
 
-template <class... T>
-std::string str(const T&... parts) {
-  std::ostringstream os;
-  (os << ... << parts);
-  return os.str();
-}
 }  // namespace
 
 void toMsg(const VisionResult& r, YawMode yaw_mode, AisleObservation* obs) {
@@ -147,27 +141,27 @@ const char* const kCovName[3] = {"x", "y", "yaw"};
 InputProblem checkCovariance(const Eigen::Matrix3d& C) {
   if (!C.allFinite()) return {"non-finite covariance", ""};
   for (int i = 0; i < 3; ++i)
-    if (C(i, i) < 0) return {"negative variance", str("var(", kCovName[i], ") = ", C(i, i))};
+    if (C(i, i) < 0) return {"negative variance", joined("var(", kCovName[i], ") = ", C(i, i))};
   for (int i = 0; i < 3; ++i)
     for (int j = i + 1; j < 3; ++j) {
       // Rounding (a covariance rotated into the map frame) leaves asymmetries near 1e-16
       // of the entries' scale; a sender that fills the two triangles differently does not.
       const double tol = 1e-9 * std::sqrt(C(i, i) * C(j, j)) + 1e-18;
       if (std::abs(C(i, j) - C(j, i)) > tol)
-        return {"covariance not symmetric", str("cov(", kCovName[i], ", ", kCovName[j], ") = ", C(i, j), " but cov(",
+        return {"covariance not symmetric", joined("cov(", kCovName[i], ", ", kCovName[j], ") = ", C(i, j), " but cov(",
                                                 kCovName[j], ", ", kCovName[i], ") = ", C(j, i))};
     }
   for (int i = 0; i < 3; ++i) {
     const double bound = i < 2 ? kMaxVarianceXY : kMaxVarianceYaw;
     if (C(i, i) > bound)
-      return {"variance too large", str("var(", kCovName[i], ") = ", C(i, i), " > ", bound, i < 2 ? " m^2" : " rad^2")};
+      return {"variance too large", joined("var(", kCovName[i], ") = ", C(i, i), " > ", bound, i < 2 ? " m^2" : " rad^2")};
   }
   const Eigen::Matrix3d S = 0.5 * (C + C.transpose());
   const Eigen::Vector3d ev = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(S, Eigen::EigenvaluesOnly).eigenvalues();
   // Eigenvalues come sorted; a singular (perfectly correlated) covariance may round to a
   // tiny negative one.
   if (ev(0) < -1e-9 * std::max(ev(2), 0.0) - 1e-18)
-    return {"covariance not positive semi-definite", str("smallest eigenvalue ", ev(0))};
+    return {"covariance not positive semi-definite", joined("smallest eigenvalue ", ev(0))};
   return {};
 }
 }  // namespace
@@ -180,7 +174,7 @@ InputProblem checkStatus(const LocalizerStatus& st) {
   const InputProblem cov = checkCovariance(C);
   if (!cov.ok()) return cov;
   if (!std::isnan(st.match_score) && !unitInterval(st.match_score))
-    return {"match_score outside [0, 1]", str("match_score = ", st.match_score)};
+    return {"match_score outside [0, 1]", joined("match_score = ", st.match_score)};
   return {};
 }
 
@@ -199,21 +193,21 @@ InputProblem checkObservation(const AisleObservation& obs) {
   for (int k = 0; k < 2; ++k)
     if (!finite(obs.yaw_lookaheads[k]) || !finite(obs.lateral_offsets[k]))
       return {"non-finite yaw_lookaheads/lateral_offsets", ""};
-  if (obs.yaw_mode > AisleObservation::YAW_LINE) return {"unknown yaw_mode", str("yaw_mode = ", int(obs.yaw_mode))};
+  if (obs.yaw_mode > AisleObservation::YAW_LINE) return {"unknown yaw_mode", joined("yaw_mode = ", int(obs.yaw_mode))};
   const bool line = obs.yaw_mode == AisleObservation::YAW_LINE;
   if (line && !finite(obs.yaw_line)) return {"non-finite yaw_line", ""};
   if (!unitInterval(obs.reliability_improved) || !unitInterval(obs.reliability_paper))
     return {"reliability outside [0, 1] or not finite",
-            str("reliability_improved = ", obs.reliability_improved, ", reliability_paper = ", obs.reliability_paper)};
+            joined("reliability_improved = ", obs.reliability_improved, ", reliability_paper = ", obs.reliability_paper)};
   // A heading error is an angle, and an offset from a navigation line lies within the aisle:
   // the vision accepts no aisle wider than 10 m (max_aisle_width's range).
   for (int k = 0; k < 2; ++k)
     if (std::abs(obs.yaw_lookaheads[k]) > M_PI)
-      return {"yaw outside [-pi, pi]", str("yaw_lookaheads[", k, "] = ", obs.yaw_lookaheads[k])};
-  if (line && std::abs(obs.yaw_line) > M_PI) return {"yaw outside [-pi, pi]", str("yaw_line = ", obs.yaw_line)};
+      return {"yaw outside [-pi, pi]", joined("yaw_lookaheads[", k, "] = ", obs.yaw_lookaheads[k])};
+  if (line && std::abs(obs.yaw_line) > M_PI) return {"yaw outside [-pi, pi]", joined("yaw_line = ", obs.yaw_line)};
   for (int k = 0; k < 2; ++k)
     if (std::abs(obs.lateral_offsets[k]) > kMaxLateralOffset)
-      return {"lateral offset beyond 10 m", str("lateral_offsets[", k, "] = ", obs.lateral_offsets[k], " m")};
+      return {"lateral offset beyond 10 m", joined("lateral_offsets[", k, "] = ", obs.lateral_offsets[k], " m")};
   return {};
 }
 

@@ -24,6 +24,14 @@
 namespace composite_nav {
 namespace ros_conv {
 
+/** The parts written one after the other into a string (for problem details). */
+template <class... T>
+std::string joined(const T&... parts) {
+  std::ostringstream os;
+  (os << ... << parts);
+  return os.str();
+}
+
 /**
  * What is wrong with an input. `cause` is a fixed phrase without numbers (one log line per
  * cause per throttle period, one diagnostics counter per cause, so a hostile sender cannot
