@@ -56,18 +56,6 @@ const char* phaseName(NavPhase p) {
 
 bool finite(double x) { return std::isfinite(x); }
 
-template <class... T>
-std::string str(const T&... parts) {
-  std::ostringstream os;
-  (os << ... << parts);
-  return os.str();
-}
-
-// One step towards `target` by at most `max_step`.
-double approach(double current, double target, double max_step) {
-  return current + std::clamp(target - current, -max_step, max_step);
-}
-
 constexpr double kCmdInTimeout = 0.5;  // s, wrapper mode: older cmd_vel_in -> zero
 constexpr double kLogPeriod = 5.0;     // s, one log line per cause per period
 // Odometry yaw rates beyond ~max_odom_rate are not a robot's: dropped, not fused. The
@@ -142,7 +130,7 @@ class FusionNodelet : public nodelet::Nodelet {
     const ros_conv::InputProblem d = ros_conv::checkConfigDoubles(c);
     if (!d.ok()) return d.detail;
     if (!(c.max_vel_theta < max_odom_rate_))
-      return str("max_vel_theta = ", c.max_vel_theta, " must be below ~max_odom_rate = ", max_odom_rate_,
+      return ros_conv::joined("max_vel_theta = ", c.max_vel_theta, " must be below ~max_odom_rate = ", max_odom_rate_,
                  " (odometry beyond max_odom_rate is dropped as unphysical)");
     return "";
   }
@@ -307,7 +295,7 @@ class FusionNodelet : public nodelet::Nodelet {
       problem = {"non-finite angular velocity", ""};
     else if (std::abs(w) > max_odom_rate_)
       problem = {"angular velocity beyond max_odom_rate",
-                 str("angular.z = ", w, " rad/s, ~max_odom_rate = ", max_odom_rate_, " rad/s")};
+                 ros_conv::joined("angular.z = ", w, " rad/s, ~max_odom_rate = ", max_odom_rate_, " rad/s")};
     if (!problem.ok()) {
       drop("odom", odom_sub_, problem);
       ++odom_dropped_;
@@ -321,7 +309,7 @@ class FusionNodelet : public nodelet::Nodelet {
     std::lock_guard<std::mutex> lock(mutex_);
     const double now = rosNow();
     if (!finite(msg->linear.x) || !finite(msg->angular.z)) {
-      drop("cmd_vel_in", cmd_in_sub_, {"non-finite velocity", str("linear.x = ", msg->linear.x, ", angular.z = ",
+      drop("cmd_vel_in", cmd_in_sub_, {"non-finite velocity", ros_conv::joined("linear.x = ", msg->linear.x, ", angular.z = ",
                                                                    msg->angular.z)});
       ++cmd_in_dropped_;
       return;
@@ -383,7 +371,7 @@ class FusionNodelet : public nodelet::Nodelet {
       } else {
         // What the planner asks is first bounded to the robot's limits (1e308 would overflow
         // the correction), then corrected, then rate-limited from the last published command.
-        // A planner's session begins with its first command (bounded, not ramped from the
+        // A planner's command stream begins with its first command (bounded, not ramped from the
         // stop) and ends with the stop above; in between every change is rate-limited, so a
         // hostile reversal (0.4 -> -50 m/s) takes the deceleration the robot has.
         const NavigationParams& p = navigator_->params();
@@ -391,23 +379,17 @@ class FusionNodelet : public nodelet::Nodelet {
         const double w_in = std::clamp(cmd_in_w_, -p.max_vel_theta, p.max_vel_theta);
         double v_target = 0, w_target = 0;
         correctCommand(v_in, w_in, out.yaw_fused, out.fused_valid, p, &v_target, &w_target);
-        v_target = std::clamp(v_target, -p.max_vel_x, p.max_vel_x);
-        w_target = std::clamp(w_target, -p.max_vel_theta, p.max_vel_theta);
-        if (!wrapper_active_ && last_cmd_v_ == 0.0 && last_cmd_w_ == 0.0) {
-          v = v_target;
-          w = w_target;
-        } else {
-          v = approach(last_cmd_v_, v_target, p.acc_lim_x * dt);
-          w = approach(last_cmd_w_, w_target, p.acc_lim_theta * dt);
-        }
+        if (!wrapper_active_ && wrapper_cmd_.v() == 0.0 && wrapper_cmd_.w() == 0.0)
+          wrapper_cmd_.jump(v_target, w_target, p, &v, &w);
+        else
+          wrapper_cmd_.apply(v_target, w_target, dt, p, &v, &w);
         wrapper_active_ = true;
         reason = out.fused_valid
                      ? "wrapper: corrected by the fused yaw"
                      : "wrapper: no fused yaw, passing cmd_vel_in through within the limits (" + out.reason + ")";
       }
     }
-    last_cmd_v_ = v;
-    last_cmd_w_ = w;
+    wrapper_cmd_.hold(v, w);  // rate limits in wrapper mode start from what was last published
     last_out_ = out;
     last_reason_ = reason;
     const double yaw_rate_used = navigator_->yawRate();
@@ -505,7 +487,7 @@ class FusionNodelet : public nodelet::Nodelet {
   ros_conv::CauseCounter drops_{kLogPeriod}, invalid_{kLogPeriod};
   double last_vision_rx_ = -1, last_laser_rx_ = -1, last_odom_rx_ = -1, last_cmd_in_rx_ = -1, last_step_ = 0;
   double cmd_in_v_ = 0, cmd_in_w_ = 0;
-  double last_cmd_v_ = 0, last_cmd_w_ = 0;  // the last published command
+  LimitedCommand wrapper_cmd_;              // the last published command; limits wrapper mode
   bool wrapper_active_ = false;             // wrapper mode with a fresh cmd_vel_in last step
   NavOutput last_out_;
   std::string last_reason_ = "none";

@@ -736,3 +736,15 @@ TEST(Navigation, HeadingErrorAndRemainingAreReported) {
   EXPECT_NEAR(o.remaining, 20.0 - o.along, 1e-9);
   EXPECT_NEAR(o.heading_error, 0.1, 0.02);  // the fused yaw and lateral imply the true heading
 }
+
+TEST(LimitedCommand, JumpBoundsWithoutRampHoldSetsTheState) {
+  NavigationParams p;  // max_vel_x 0.4, acc_lim_x 0.5
+  LimitedCommand c;
+  double v = 0, w = 0;
+  c.jump(5.0, -100.0, p, &v, &w);  // bounded at once, not ramped
+  EXPECT_EQ(v, 0.4);
+  EXPECT_EQ(w, -1.0);
+  c.hold(0.2, 0.0);
+  c.apply(-50.0, 0.0, 0.1, p, &v, &w);  // from the held 0.2 at most acc_lim_x * dt = 0.05 down
+  EXPECT_NEAR(v, 0.15, 1e-12);
+}
