@@ -6,6 +6,7 @@
 <launch>
   <arg name="manager" default="composite_nav_manager"/>
   <arg name="start_manager" default="true" doc="false: load into an existing manager"/>
+  <arg name="manager_prefix" default="" doc="launch-prefix of the manager started here (gdb, valgrind, env LD_PRELOAD=...)"/>
   <arg name="scan" default="/scan"/>
   <arg name="map" default="/map"/>
   <arg name="map_file" default="$(find composite_nav)/maps/default_house.yaml" doc="map_server YAML; empty: subscribe to map"/>
@@ -25,7 +26,8 @@
   <arg name="initial_cov_aa" default="0.0685"/>
   <arg name="params" default="" doc="optional YAML of Localizer.cfg values"/>
 
-  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"/>
+  <node if="$(arg start_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager" output="screen"
+        launch-prefix="$(arg manager_prefix)"/>
   <node pkg="nodelet" type="nodelet" name="localizer" args="load composite_nav/LocalizerNodelet $(arg manager)" output="screen">
     <remap from="scan" to="$(arg scan)"/>
     <remap from="map" to="$(arg map)"/>

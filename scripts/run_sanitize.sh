@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
-# The sanitizer job: every gtest (core, ROS glue, plugin adapter) built with
-# -fsanitize=address,undefined in its own build tree and run; any report fails the job.
+# The sanitizer job: every gtest (core, ROS glue, plugin adapter) and the nodelets built with
+# -fsanitize=address,undefined in their own build tree; the gtests run, then one rostest
+# (faults_localizer: malformed and absurd input, odometry jumps, a clock jump) with the nodelet
+# manager under the sanitizer runtime. Any report fails the job.
 # Prints "N passed, N failed" like run_tests.sh and exits non-zero on any failure.
 set -eo pipefail
 ROOT="$(cd "$(dirname "$0")/.." && pwd)"
@@ -33,5 +35,37 @@ for t in "$BUILD"/devel/lib/composite_nav/test_*; do
     grep -E "runtime error|ERROR: AddressSanitizer|FAILED|Failure" "$BUILD/$name.log" | head -10
   fi
 done
+# One rostest with the sanitized nodelets: the manager binary is Debian's (not instrumented),
+# so the ASan runtime is preloaded into it alone (the Python nodes stay as they are), and
+# reports go to files, which must not exist afterwards.
+echo "[sanitize] building the nodelets and messages"
+make --no-print-directory -C "$BUILD" -j"${JOBS:-2}" composite_nav_nodelets composite_nav_generate_messages \
+  composite_nav_gencfg >>"$BUILD/build.log" 2>&1 || {
+  grep -E -A6 "error|Error" "$BUILD/build.log" | head -60; echo "sanitizer build failed: see $BUILD/build.log"; exit 1; }
+export CN_BAG_DIR="${CN_BAG_DIR:-$ROOT/build/bags}"
+"$ROOT/scripts/make_test_bags.sh" "$CN_BAG_DIR" >/dev/null
+export ROS_HOME="$BUILD/ros_home"
+REPORTS="$BUILD/sanitizer_reports"
+rm -rf "$REPORTS" "$BUILD/test_results"; mkdir -p "$REPORTS" "$ROS_HOME"
+LIBASAN="$(gcc -print-file-name=libasan.so)"
+prefix="env LD_PRELOAD=$LIBASAN ASAN_OPTIONS=detect_leaks=0:halt_on_error=1:log_path=$REPORTS/asan UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:log_path=$REPORTS/ubsan"
+rc=0
+(
+  set +u
+  # shellcheck disable=SC1091
+  source "$BUILD/devel/setup.bash"
+  unset ASAN_OPTIONS UBSAN_OPTIONS  # only the manager runs instrumented code
+  rostest --results-filename faults_localizer_sanitized.xml composite_nav faults_localizer.test \
+    manager_prefix:="$prefix" time_limit:=180
+) >"$BUILD/rostest_faults_localizer.log" 2>&1 || rc=$?
+xml="$(find "$ROS_HOME" "$BUILD" -name 'faults_localizer_sanitized.xml' 2>/dev/null | head -1)"
+if [ $rc -eq 0 ] && [ -n "$xml" ] && ! grep -qE '<(failure|error)' "$xml" && [ -z "$(ls -A "$REPORTS")" ]; then
+  passed=$((passed + 1)); echo "[sanitize] rostest faults_localizer (sanitized manager): passed, clean"
+else
+  failed=$((failed + 1))
+  echo "[sanitize] rostest faults_localizer (sanitized manager): FAILED (rc $rc, log $BUILD/rostest_faults_localizer.log)"
+  cat "$REPORTS"/* 2>/dev/null | grep -E "runtime error|ERROR: AddressSanitizer|SUMMARY" | head -10
+  grep -E "FAIL|AssertionError|Error" "$BUILD/rostest_faults_localizer.log" | head -10
+fi
 echo "sanitize: $passed passed, $failed failed"
 [ "$failed" -eq 0 ]

@@ -58,10 +58,6 @@ bool finite(double x) { return std::isfinite(x); }
 
 constexpr double kCmdInTimeout = 0.5;  // s, wrapper mode: older cmd_vel_in -> zero
 constexpr double kLogPeriod = 5.0;     // s, one log line per cause per period
-// Odometry yaw rates beyond ~max_odom_rate are not a robot's: dropped, not fused. The
-// default leaves a few rad/s above max_vel_theta's default (1 rad/s) for slip and pushes.
-constexpr double kDefaultMaxOdomRate = 4.0;  // rad/s
-constexpr double kMaxOdomRateLimit = 100.0;  // rad/s, the largest ~max_odom_rate accepted
 }  // namespace
 
 class FusionNodelet : public nodelet::Nodelet {
@@ -87,13 +83,6 @@ class FusionNodelet : public nodelet::Nodelet {
     }
     NODELET_INFO("fusion: %s variant, route of %zu legs (%zu after expanding transits)", variant.c_str(), route.size(),
                  navigator_->route().size());
-    pnh.param("max_odom_rate", max_odom_rate_, kDefaultMaxOdomRate);
-    if (!(max_odom_rate_ > 0 && max_odom_rate_ <= kMaxOdomRateLimit)) {
-      NODELET_FATAL("fusion: ~max_odom_rate = %g must be a finite number in (0, %g] rad/s", max_odom_rate_,
-                    kMaxOdomRateLimit);
-      throw std::invalid_argument("~max_odom_rate");
-    }
-
     cmd_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 5);
     state_pub_ = nh.advertise<FusionState>("fusion", 10);
 
@@ -129,8 +118,8 @@ class FusionNodelet : public nodelet::Nodelet {
   std::string configProblem(const FusionConfig& c) const {
     const ros_conv::InputProblem d = ros_conv::checkConfigDoubles(c);
     if (!d.ok()) return d.detail;
-    if (!(c.max_vel_theta < max_odom_rate_))
-      return ros_conv::joined("max_vel_theta = ", c.max_vel_theta, " must be below ~max_odom_rate = ", max_odom_rate_,
+    if (!(c.max_vel_theta < c.max_odom_rate))
+      return ros_conv::joined("max_vel_theta = ", c.max_vel_theta, " must be below max_odom_rate = ", c.max_odom_rate,
                  " (odometry beyond max_odom_rate is dropped as unphysical)");
     return "";
   }
@@ -163,6 +152,7 @@ class FusionNodelet : public nodelet::Nodelet {
       NODELET_INFO("fusion: %s mode", config.wrapper_mode ? "wrapper (correcting cmd_vel_in)" : "line following");
     wrapper_mode_ = config.wrapper_mode;
     step_on_input_ = config.step_on_input;
+    max_odom_rate_ = config.max_odom_rate;
     if (config.control_rate != control_rate_ || !timer_.isValid()) {
       control_rate_ = config.control_rate;  // finite and in [1, 200]: configProblem
       timer_ = getNodeHandle().createTimer(ros::Duration(1.0 / control_rate_), &FusionNodelet::onTimer, this);
@@ -199,7 +189,6 @@ class FusionNodelet : public nodelet::Nodelet {
     last_vision_rx_ = last_laser_rx_ = last_odom_rx_ = last_cmd_in_rx_ = -1;
     last_step_ = 0;
     cmd_in_v_ = cmd_in_w_ = 0;
-    wrapper_active_ = false;
     ++time_jumps_;
   }
 
@@ -366,24 +355,19 @@ class FusionNodelet : public nodelet::Nodelet {
       if (last_cmd_in_rx_ < 0 || now - last_cmd_in_rx_ > kCmdInTimeout) {
         // The upstream planner is gone: a stop, at once.
         v = w = 0.0;
-        wrapper_active_ = false;
         reason = "wrapper: cmd_vel_in stale, publishing zero";
       } else {
         // What the planner asks is first bounded to the robot's limits (1e308 would overflow
-        // the correction), then corrected, then rate-limited from the last published command.
-        // A planner's command stream begins with its first command (bounded, not ramped from the
-        // stop) and ends with the stop above; in between every change is rate-limited, so a
-        // hostile reversal (0.4 -> -50 m/s) takes the deceleration the robot has.
+        // the correction), then corrected, then rate-limited from the last published command:
+        // a start from standstill ramps up at acc_lim_x / acc_lim_theta like any other change,
+        // and a hostile reversal (0.4 -> -50 m/s) takes the deceleration the robot has. Only
+        // the loss of the planner (above) stops at once.
         const NavigationParams& p = navigator_->params();
         const double v_in = std::clamp(cmd_in_v_, -p.max_vel_x, p.max_vel_x);
         const double w_in = std::clamp(cmd_in_w_, -p.max_vel_theta, p.max_vel_theta);
         double v_target = 0, w_target = 0;
         correctCommand(v_in, w_in, out.yaw_fused, out.fused_valid, p, &v_target, &w_target);
-        if (!wrapper_active_ && wrapper_cmd_.v() == 0.0 && wrapper_cmd_.w() == 0.0)
-          wrapper_cmd_.jump(v_target, w_target, p, &v, &w);
-        else
-          wrapper_cmd_.apply(v_target, w_target, dt, p, &v, &w);
-        wrapper_active_ = true;
+        wrapper_cmd_.apply(v_target, w_target, dt, p, &v, &w);
         reason = out.fused_valid
                      ? "wrapper: corrected by the fused yaw"
                      : "wrapper: no fused yaw, passing cmd_vel_in through within the limits (" + out.reason + ")";
@@ -481,14 +465,13 @@ class FusionNodelet : public nodelet::Nodelet {
   bool have_config_ = false;
   bool wrapper_mode_ = false, step_on_input_ = false;
   double control_rate_ = 0.0;
-  double max_odom_rate_ = kDefaultMaxOdomRate;
+  double max_odom_rate_ = 0.0;  // rad/s, set by the first reconfigure
   ros_conv::StampGate vision_gate_, laser_gate_;
   ros_conv::ClockWatch clock_;
   ros_conv::CauseCounter drops_{kLogPeriod}, invalid_{kLogPeriod};
   double last_vision_rx_ = -1, last_laser_rx_ = -1, last_odom_rx_ = -1, last_cmd_in_rx_ = -1, last_step_ = 0;
   double cmd_in_v_ = 0, cmd_in_w_ = 0;
   LimitedCommand wrapper_cmd_;              // the last published command; limits wrapper mode
-  bool wrapper_active_ = false;             // wrapper mode with a fresh cmd_vel_in last step
   NavOutput last_out_;
   std::string last_reason_ = "none";
   uint64_t vision_count_ = 0, vision_invalid_ = 0, vision_dropped_ = 0, laser_count_ = 0, laser_invalid_ = 0,

@@ -41,41 +41,10 @@ from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
+from injection import odom_msg, split_clock_jumps
+
 T0 = 1000.0
 DT = 0.01
-
-
-class Schedule:
-    def __init__(self, faults):
-        self.faults = faults
-        self.fired = set()
-
-    def active(self, what, s):
-        """The window of kind `what` containing s, or None."""
-        for f in self.faults:
-            if f["what"] == what and "from" in f and f["from"] <= s < f["to"]:
-                return f
-        return None
-
-    def due(self, s):
-        """One-shot events whose time has come, each once."""
-        out = []
-        for i, f in enumerate(self.faults):
-            if "at" in f and i not in self.fired and s >= f["at"]:
-                self.fired.add(i)
-                out.append(f)
-        return out
-
-
-def odom_msg(stamp, truth_stamp, frame, x, y, yaw, v, w):
-    m = Odometry()
-    m.header.stamp = rospy.Time.from_sec(stamp if truth_stamp is None else truth_stamp)
-    m.header.frame_id = frame
-    m.child_frame_id = "base_link"
-    m.pose.pose.position.x, m.pose.pose.position.y = x, y
-    m.pose.pose.orientation.z, m.pose.pose.orientation.w = math.sin(yaw / 2), math.cos(yaw / 2)
-    m.twist.twist.linear.x, m.twist.twist.angular.z = v, w
-    return m
 
 
 def run(step, setup_wait, duration, clock, pub_clock):
@@ -177,10 +146,10 @@ def fusion_mode(schedule, clock, duration, pub_clock, pub_gt):
         st["x"] += v * math.cos(st["yaw"]) * DT
         st["y"] += v * math.sin(st["yaw"]) * DT
         st["yaw"] = math.atan2(math.sin(st["yaw"] + w * DT), math.cos(st["yaw"] + w * DT))
-        pub_gt.publish(odom_msg(now, T0 + s, "map", st["x"], st["y"], st["yaw"], v, w))
+        pub_gt.publish(odom_msg(T0 + s, "map", st["x"], st["y"], st["yaw"], v, w))
         if n % 2 == 0:
             w_odom = odom_hostile[(n // 2) % 4] if schedule.active("odom_rate_hostile", s) else w
-            pub_odom.publish(odom_msg(now, None, "odom", st["x"], st["y"], st["yaw"], v, w_odom))
+            pub_odom.publish(odom_msg(now, "odom", st["x"], st["y"], st["yaw"], v, w_odom))
         cut = schedule.active("cut_sources", s) is not None
         if n % 3 == 0 and not cut:
             if schedule.active("observation_hostile", s):
@@ -257,7 +226,7 @@ def vision_mode(schedule, clock, duration, pub_clock, pub_gt):
     def step(s, now):
         n = st["n"]
         st["n"] += 1
-        pub_gt.publish(odom_msg(now, T0 + s, "map", 0.0, a.robot_y, 0.0, 0.0, 0.0))
+        pub_gt.publish(odom_msg(T0 + s, "map", 0.0, a.robot_y, 0.0, 0.0, 0.0))
         due = schedule.due(s)
         if any(e["what"] == "image_duplicate" for e in due):
             st["duplicate"] = True  # the next frame
@@ -293,8 +262,7 @@ def main():
     mode = rospy.get_param("~mode", "fusion")
     faults = rospy.get_param("~faults", [])
     # The clock jump is run's; every other event is the mode's step's.
-    schedule = Schedule([f for f in faults if f["what"] != "clock_jump"])
-    clock = Schedule([f for f in faults if f["what"] == "clock_jump"])
+    schedule, clock = split_clock_jumps(faults)
     duration = rospy.get_param("~duration", 15.0)
     pub_clock = rospy.Publisher("/clock", Clock, queue_size=10)
     pub_gt = rospy.Publisher("/ground_truth/odom", Odometry, queue_size=50)

@@ -34,27 +34,9 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
+from injection import split_clock_jumps
+
 CLASSES = {"/tf": TFMessage, "/tf_static": TFMessage, "/scan": LaserScan, "/ground_truth/odom": Odometry}
-
-
-class Schedule:
-    def __init__(self, faults):
-        self.faults = faults
-        self.fired = set()
-
-    def active(self, what, s):
-        for f in self.faults:
-            if f["what"] == what and "from" in f and f["from"] <= s < f["to"]:
-                return f
-        return None
-
-    def due(self, s):
-        out = []
-        for i, f in enumerate(self.faults):
-            if "at" in f and i not in self.fired and s >= f["at"]:
-                self.fired.add(i)
-                out.append(f)
-        return out
 
 
 def load_bag(path):
@@ -97,8 +79,7 @@ def main():
     rospy.init_node("fault_injector_localizer")
     events = load_bag(rospy.get_param("~bag"))
     faults = rospy.get_param("~faults", [])
-    schedule = Schedule([f for f in faults if f["what"] != "clock_jump"])
-    jumps = Schedule([f for f in faults if f["what"] == "clock_jump"])
+    schedule, jumps = split_clock_jumps(faults)
     repeats = int(rospy.get_param("~map_repeats", 2))
     grid = load_map(rospy.get_param("~map_yaml"))
 

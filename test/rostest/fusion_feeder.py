@@ -24,6 +24,7 @@ from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 
 from composite_nav.msg import AisleObservation, LocalizerStatus
+from injection import odom_msg
 
 T0 = 1000.0
 DT = 0.01
@@ -67,16 +68,6 @@ def main():
             pub_obs.get_num_connections() == 0 or pub_las.get_num_connections() == 0):
         pub_clock.publish(Clock(clock=rospy.Time.from_sec(T0)))
         time.sleep(0.05)
-
-    def odom(t, frame, px, py, pyaw, v, w):
-        m = Odometry()
-        m.header.stamp = rospy.Time.from_sec(t)
-        m.header.frame_id = frame
-        m.child_frame_id = "base_link"
-        m.pose.pose.position.x, m.pose.pose.position.y = px, py
-        m.pose.pose.orientation.z, m.pose.pose.orientation.w = math.sin(pyaw / 2), math.cos(pyaw / 2)
-        m.twist.twist.linear.x, m.twist.twist.angular.z = v, w
-        return m
 
     def observation(t, px, py, pyaw, valid=True):
         o = AisleObservation()
@@ -137,9 +128,9 @@ def main():
         y += v * math.sin(yaw) * DT
         yaw = wrap(yaw + w * DT)
         pub_clock.publish(Clock(clock=rospy.Time.from_sec(t)))
-        pub_gt.publish(odom(t, "map", x, y, yaw, v, w))
+        pub_gt.publish(odom_msg(t, "map", x, y, yaw, v, w))
         if n % 2 == 0:
-            pub_odom.publish(odom(t, "odom", x, y, yaw, v, w))
+            pub_odom.publish(odom_msg(t, "odom", x, y, yaw, v, w))
         if n % 3 == 0 and not (vcut[0] <= s < vcut[1]):
             pub_obs.publish(observation(t, x, y, yaw))
         if n % 4 == 0 and not (lcut[0] <= s < lcut[1]):
