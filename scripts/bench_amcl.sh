@@ -20,10 +20,12 @@ if [ ! -f "$NAVSTACK/setup.bash" ] || ! (set +u; source "$NAVSTACK/setup.bash" >
 fi
 set +u; source "$BUILD/devel/setup.bash"; set -u
 BAGS="${CN_BAG_DIR:-$BUILD/bags}"
-bash "$ROOT/scripts/make_test_bags.sh" "$BAGS"
 mkdir -p "$ROOT/results"
 args=()
-for sc in nominal strong_light waterlogged mixed_house; do args+=(--bag "$BAGS/scenario_$sc.bag"); done
+for sc in nominal strong_light waterlogged mixed_house; do
+  [ -f "$BAGS/scenario_$sc.bag" ] || bash "$ROOT/scripts/make_test_bags.sh" "$BAGS"
+  args+=(--bag "$BAGS/scenario_$sc.bag")
+done
 /usr/bin/python3 "$ROOT/test/bench/bench_amcl.py" "$BUILD" "${args[@]}" --navstack "$NAVSTACK" \
-  --seeds "${BENCH_AMCL_SEEDS:-3}" --package "before=$ROOT/test/bench/localizer_before.yaml" --package "defaults=" \
+  --seeds "${BENCH_AMCL_SEEDS:-3}" --package "defaults=" --package "aisle=$ROOT/config/localizer_aisle.yaml" \
   --csv "$ROOT/results/bench_amcl.csv" "$@"

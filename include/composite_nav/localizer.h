@@ -16,9 +16,15 @@
  *    d = distance of a beam end point to the nearest obstacle cell (clamped to
  *    laser_likelihood_max_dist), summed as log-likelihoods over laser_max_beams evenly
  *    spaced beams, looked up in a distance transform computed once per map;
+ *    With laser_cube_sum the scan weight is amcl's instead: 1 + sum over the beams of p^3
+ *    (the log of it is what update() works with), flat enough that a few beams which disagree
+ *    with the map cannot move the estimate along a featureless aisle;
  *  - resampling: KLD-adaptive sample size (Fox; needs multinomial resampling, MRPT's
  *    pfStandardProposal resamples every update) or a fixed count resampled when the
  *    effective sample size falls below `resample_ess` every `resample_interval` updates;
+ *    low_variance_resampling picks the parents systematically (one uniform draw for the set;
+ *    the KLD sample size is still found by the multinomial draws), which removes most of the
+ *    random walk resampling adds along directions the scan does not observe;
  *  - recovery: amcl's w_slow / w_fast averages of the mean per-beam likelihood; a fraction
  *    max(0, 1 - w_fast / w_slow) of the particles is replaced by samples drawn uniformly over
  *    free space, each weighted by its own likelihood (so random samples only survive where

@@ -194,7 +194,11 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
   // Set before each executeOn().
   const std::vector<float>* table = nullptr;  // log-likelihood per cell
   const int8_t* cells = nullptr;               // occupancy (a robot cannot stand in an obstacle)
-  float outside = 0.f;                         // log-likelihood off the grid
+  float outside = 0.f;                         // table value off the grid
+  // false: `table` holds log p per cell and the scan log-likelihood is their sum (the product
+  // of the beams); true: it holds p^3 and the scan weight is 1 + sum of p^3 (amcl's
+  // likelihood_field), returned as its log.
+  bool cube_sum = false;
   int W = 0, H = 0;
   double inv_res = 1.0;
   const double* ex = nullptr;
@@ -213,7 +217,7 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
     {
       const double cx = px * inv_res, cy = py * inv_res;
       if (cx >= 0 && cy >= 0 && cx < W && cy < H && cells[static_cast<size_t>(cy) * W + static_cast<size_t>(cx)] >= 50)
-        return static_cast<double>(nb) * outside - 20.7;
+        return (cube_sum ? std::log1p(static_cast<double>(nb) * outside) : static_cast<double>(nb) * outside) - 20.7;
     }
     for (size_t k = 0; k < nb; ++k) {
       const double gx = (px + c * ex[k] - s * ey[k]) * inv_res;
@@ -224,14 +228,16 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
       else
         ll += outside;
     }
-    return ll;
+    return cube_sum ? std::log1p(ll) : ll;
   }
 
   // Scan log-likelihood of particle i at (px, py, yaw); accumulates the recovery averages.
   double weigh(size_t i, double px, double py, double yaw) const {
     const double ll = logLik(px, py, yaw);
     const double w = std::exp(m_particles[i].log_w);  // previous weight (normalised: max 1)
-    acc_wl += w * std::exp(ll / static_cast<double>(std::max<size_t>(1, nb)));
+    // Mean per-beam likelihood (cube_sum: mean per-beam p^3), the scale of w_slow / w_fast.
+    const double nbd = static_cast<double>(std::max<size_t>(1, nb));
+    acc_wl += w * (cube_sum ? std::expm1(ll) / nbd : std::exp(ll / nbd));
     acc_w += w;
     return ll;
   }
@@ -251,7 +257,7 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
   // generator). `motion`: the odometry increment's Gaussian (mean in the previous robot
   // frame); null: weight only. Returns the ESS before resampling.
   double step(const GaussianPoseSampler* motion, const mrpt::bayes::CParticleFilter::TParticleFilterOptions& o,
-              RandomSource& rng) {
+              RandomSource& rng, bool low_variance) {
     if (o.PF_algorithm != mrpt::bayes::CParticleFilter::pfStandardProposal ||
         o.resamplingMethod != mrpt::bayes::CParticleFilter::prMultinomial)
       throw std::logic_error("Localizer::Filter::step implements pfStandardProposal + prMultinomial only");
@@ -265,7 +271,7 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
           part.d = mrpt::math::TPose2D(fin.asTPose());
         }
       } else {
-        predictKld(*motion, rng);
+        predictKld(*motion, rng, low_variance);
       }
     }
     // 2) Update: weight by the scan likelihood (tempered by powFactor).
@@ -278,7 +284,12 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
     // 3) Normalise, 4) resample (fixed sample size only: KLD resamples in the prediction).
     normalizeWeights();
     const double ess = ESS();
-    if (!o.adaptiveSampleSize && ess < o.BETA) resampleMultinomial(rng);
+    if (!o.adaptiveSampleSize && ess < o.BETA) {
+      if (low_variance)
+        resampleSystematic(rng);
+      else
+        resampleMultinomial(rng);
+    }
     return ess;
   }
 
@@ -286,7 +297,16 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
   // Dieter Fox's KLD sampling as PF_SLAM_implementation_pfStandardProposal does it: draw
   // parents by weight (MRPT's 20-bin lookup table of fastDrawSample), move each by a motion
   // sample, grow the set until it covers the occupied (x, y, phi) bins to KLD_epsilon.
-  void predictKld(const GaussianPoseSampler& motion, RandomSource& rng) {
+  //
+  // low_variance: the sample size is found that way (the same draws decide the KLD bins), but
+  // the parents of the new set are then chosen by systematic resampling, one uniform for all
+  // (Thrun et al., Probabilistic Robotics, table 4.4), each paired with one of the motion
+  // samples already drawn. Multinomial parents add a random walk to the cloud's mean in every
+  // direction the scan does not observe (along an aisle), about s / sqrt(N) per update for a
+  // spread s; systematic resampling keeps each particle's number of copies within one of N w_i.
+  // Measured on the scenario bags (doc/LOCALIZER.md, "Against amcl"): it matters with the flat
+  // weights of laser_cube_sum (along-track RMSE about halved), not with the product.
+  void predictKld(const GaussianPoseSampler& motion, RandomSource& rng, bool low_variance) {
     const auto& k = options.KLD_params;
     const size_t M = m_particles.size();
     // prepareFastDrawSample (adaptive case), default evaluator = the log weight.
@@ -327,8 +347,10 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
     size_t Nx = min_n;
     std::set<std::array<int, 3>> bins;
     std::vector<mrpt::math::TPose2D> out;
+    std::vector<mrpt::poses::CPose3D> incrs;
     do {
       const mrpt::poses::CPose3D incr = motion.draw(rng);
+      if (low_variance) incrs.push_back(incr);
       const size_t parent = drawParent();
       const mrpt::math::TPose3D np =
           (mrpt::poses::CPose3D(mrpt::math::TPose3D(m_particles[parent].d)) + incr).asTPose();
@@ -338,11 +360,44 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
       if (bins.insert(bin).second && bins.size() > 1)
         Nx = static_cast<size_t>(mrpt::round(epsilon_1 * mrpt::math::chi2inv(delta_1, bins.size() - 1)));
     } while (out.size() < std::max(Nx, min_n) && out.size() < max_n);
+    if (low_variance) {
+      const size_t n = out.size();
+      const double inv_n = 1.0 / static_cast<double>(n);
+      double target = rng.uniform(0.0, inv_n);
+      double cdf = pdf[0];
+      size_t i = 0;
+      for (size_t k = 0; k < n; ++k, target += inv_n) {
+        while (target > cdf && i + 1 < M) cdf += pdf[++i];
+        out[k] = mrpt::math::TPose2D((mrpt::poses::CPose3D(mrpt::math::TPose3D(m_particles[i].d)) + incrs[k]).asTPose());
+      }
+    }
     m_particles.resize(out.size());
     for (size_t i = 0; i < out.size(); ++i) {
       m_particles[i].d = out[i];
       m_particles[i].log_w = 0.0;
     }
+  }
+
+  // Systematic resampling of the fixed-size set (see predictKld): one uniform, M evenly spaced
+  // pointers into the weights' CDF; the copies get equal weights.
+  void resampleSystematic(RandomSource& rng) {
+    const size_t M = m_particles.size();
+    double max_lw = -std::numeric_limits<double>::infinity();
+    for (const auto& p : m_particles) max_lw = std::max(max_lw, p.log_w);
+    std::vector<double> w(M);
+    double sum = 0.0;
+    for (size_t i = 0; i < M; ++i) sum += w[i] = std::exp(m_particles[i].log_w - max_lw);
+    if (!(sum > 0.0) || !std::isfinite(sum)) throw std::runtime_error("particle weights sum to zero or non-finite");
+    const double inv_m = 1.0 / static_cast<double>(M);
+    double target = rng.uniform(0.0, inv_m);
+    double cdf = w[0] / sum;
+    std::vector<size_t> idx(M);
+    for (size_t k = 0, i = 0; k < M; ++k, target += inv_m) {
+      while (target > cdf && i + 1 < M) cdf += w[++i] / sum;
+      idx[k] = i;
+    }
+    performSubstitution(idx);
+    for (auto& p : m_particles) p.log_w = 0.0;
   }
 
   // CParticleFilterCapable::performResampling with computeResampling(prMultinomial): sorted
@@ -770,14 +825,16 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   auto& I = *impl_;
   if (!I.table_valid || I.table_range_max != scan.range_max || I.table_params.laser_z_hit != P.laser_z_hit ||
       I.table_params.laser_z_rand != P.laser_z_rand || I.table_params.laser_sigma_hit != P.laser_sigma_hit ||
-      I.table_params.laser_likelihood_max_dist != P.laser_likelihood_max_dist) {
+      I.table_params.laser_likelihood_max_dist != P.laser_likelihood_max_dist ||
+      I.table_params.laser_cube_sum != P.laser_cube_sum) {
     const auto& dc = map_->distanceCells();
     const double res = map_->resolution();
     const double denom = 2.0 * P.laser_sigma_hit * P.laser_sigma_hit;
     const double zr = P.laser_z_rand / scan.range_max;
     auto f = [&](double d) {
       d = std::min(d, P.laser_likelihood_max_dist);
-      return static_cast<float>(std::log(P.laser_z_hit * std::exp(-d * d / denom) + zr));
+      const double pz = P.laser_z_hit * std::exp(-d * d / denom) + zr;
+      return static_cast<float>(P.laser_cube_sum ? pz * pz * pz : std::log(pz));
     };
     I.table.resize(dc.size());
     for (size_t i = 0; i < dc.size(); ++i) I.table[i] = f(dc[i] * res);
@@ -787,6 +844,7 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
     I.table_valid = true;
   }
   pf_->table = &I.table;
+  pf_->cube_sum = P.laser_cube_sum;
   pf_->cells = map_->data().data.data();
   pf_->W = map_->data().width;
   pf_->H = map_->data().height;
@@ -832,10 +890,10 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
       if (!motion.set(incr, odometryCovariance(incr, P), &why))
         return fail("motion model of the odometry increment (" + num(incr.x) + ", " + num(incr.y) + ", " +
                     num(incr.yaw) + "): " + why);
-      ess = pf_->step(&motion, opts, I.rng);
+      ess = pf_->step(&motion, opts, I.rng, P.low_variance_resampling);
     } else {
       // First scan after an initialisation or a jump: weight only, no motion.
-      ess = pf_->step(nullptr, opts, I.rng);
+      ess = pf_->step(nullptr, opts, I.rng, P.low_variance_resampling);
     }
   } catch (const std::exception& ex_mrpt) {
     // Should not happen with validated input; keep the caller alive and say so.

@@ -113,8 +113,8 @@ def main():
     configs = [parse_config(c) for c in (a.config or ["defaults:"])]
     offset = tuple(float(v) for v in a.offset.split(","))
     cov = tuple(float(v) for v in a.cov.split(","))
-    print("%-24s %-14s %6s %7s %7s %7s %7s %6s" % ("bag", "config", "parts", "pos cm", "cross", "along", "yaw deg",
-                                                   "worst"))
+    print("%-24s %-14s %6s %7s %7s %7s %7s %6s %7s" % ("bag", "config", "parts", "pos cm", "cross", "along", "yaw deg",
+                                                       "worst", "updates"))
     totals = {c[0]: [] for c in configs}
     for bag in a.bag:
         name = os.path.splitext(os.path.basename(bag))[0]
@@ -137,9 +137,9 @@ def main():
             m = {k: statistics.median(r[k] for r in rs) for k in rs[0]}
             worst = max(r["pos"] for r in rs)
             totals[label].append(m)
-            print("%-24s %-14s %6.0f %7.2f %7.2f %7.2f %7.3f %6.1f" % (
+            print("%-24s %-14s %6.0f %7.2f %7.2f %7.2f %7.3f %6.1f %7.0f" % (
                 name, label, m["particles"], 100 * m["pos"], 100 * m["cross"], 100 * m["along"], m["yaw"],
-                100 * worst), flush=True)
+                100 * worst, m["updates"]), flush=True)
     return 0
 
 
