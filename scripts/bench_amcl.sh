@@ -5,7 +5,8 @@
 # Run by run_bench.sh with the build dir. amcl comes from the navigation-stack prefix
 # (NAVSTACK, default /opt/navstack, see README "Inside move_base"); without it this bench
 # says so and is skipped. Bags: CN_BAG_DIR, else generated into BUILD/bags.
-# BENCH_AMCL_SEEDS (3): runs per bag and configuration. Further arguments go to bench_amcl.py.
+# BENCH_AMCL_SEEDS (3): runs per bag and configuration. Further arguments go to bench_amcl.py
+# (e.g. --offset=0,0,0: prior centred on the ground truth instead of 0.2 / -0.15 m / 0.05 rad off).
 set -eo pipefail
 BUILD="${1:?usage: bench_amcl.sh BUILD_DIR [bench_amcl.py options]}"
 shift
