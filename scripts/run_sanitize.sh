@@ -36,8 +36,10 @@ for t in "$BUILD"/devel/lib/composite_nav/test_*; do
   fi
 done
 # One rostest with the sanitized nodelets: the manager binary is Debian's (not instrumented),
-# so the ASan runtime is preloaded into it alone (the Python nodes stay as they are), and
-# reports go to files, which must not exist afterwards.
+# so the ASan runtime is preloaded into it alone (the Python nodes stay as they are). A report
+# (in a file under log_path, or on the manager's stderr, where UBSan writes when preloaded this
+# way) fails the job even if the test itself passed. Checked by planting a heap overflow in
+# LocalizerNodelet::onInit: UBSan reported it and the job failed.
 echo "[sanitize] building the nodelets and messages"
 make --no-print-directory -C "$BUILD" -j"${JOBS:-2}" composite_nav_nodelets composite_nav_generate_messages \
   composite_nav_gencfg >>"$BUILD/build.log" 2>&1 || {
@@ -46,7 +48,7 @@ export CN_BAG_DIR="${CN_BAG_DIR:-$ROOT/build/bags}"
 "$ROOT/scripts/make_test_bags.sh" "$CN_BAG_DIR" >/dev/null
 export ROS_HOME="$BUILD/ros_home"
 REPORTS="$BUILD/sanitizer_reports"
-rm -rf "$REPORTS" "$BUILD/test_results"; mkdir -p "$REPORTS" "$ROS_HOME"
+rm -rf "$REPORTS" "$ROS_HOME/test_results"; mkdir -p "$REPORTS" "$ROS_HOME"
 LIBASAN="$(gcc -print-file-name=libasan.so)"
 prefix="env LD_PRELOAD=$LIBASAN ASAN_OPTIONS=detect_leaks=0:halt_on_error=1:log_path=$REPORTS/asan UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1:log_path=$REPORTS/ubsan"
 rc=0
@@ -58,13 +60,15 @@ rc=0
   rostest --results-filename faults_localizer_sanitized.xml composite_nav faults_localizer.test \
     manager_prefix:="$prefix" time_limit:=180
 ) >"$BUILD/rostest_faults_localizer.log" 2>&1 || rc=$?
-xml="$(find "$ROS_HOME" "$BUILD" -name 'faults_localizer_sanitized.xml' 2>/dev/null | head -1)"
-if [ $rc -eq 0 ] && [ -n "$xml" ] && ! grep -qE '<(failure|error)' "$xml" && [ -z "$(ls -A "$REPORTS")" ]; then
+# rostest writes its own result and the checker's (rosunit-*.xml): both must exist and be clean.
+xmls=("$ROS_HOME"/test_results/composite_nav/*faults_localizer*.xml)
+if [ $rc -eq 0 ] && [ ${#xmls[@]} -ge 2 ] && [ -f "${xmls[0]}" ] && ! grep -qE '<(failure|error)' "${xmls[@]}" &&
+  [ -z "$(ls -A "$REPORTS")" ] && ! grep -qE "runtime error|ERROR: AddressSanitizer" "$BUILD/rostest_faults_localizer.log"; then
   passed=$((passed + 1)); echo "[sanitize] rostest faults_localizer (sanitized manager): passed, clean"
 else
   failed=$((failed + 1))
   echo "[sanitize] rostest faults_localizer (sanitized manager): FAILED (rc $rc, log $BUILD/rostest_faults_localizer.log)"
-  cat "$REPORTS"/* 2>/dev/null | grep -E "runtime error|ERROR: AddressSanitizer|SUMMARY" | head -10
+  cat "$REPORTS"/* "$BUILD/rostest_faults_localizer.log" 2>/dev/null | grep -E "runtime error|ERROR: AddressSanitizer|SUMMARY: " | head -10
   grep -E "FAIL|AssertionError|Error" "$BUILD/rostest_faults_localizer.log" | head -10
 fi
 echo "sanitize: $passed passed, $failed failed"

@@ -34,7 +34,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import LaserScan
 from tf2_msgs.msg import TFMessage
 
-from injection import split_clock_jumps
+from injection import load_map_msg, split_clock_jumps
 
 CLASSES = {"/tf": TFMessage, "/tf_static": TFMessage, "/scan": LaserScan, "/ground_truth/odom": Odometry}
 
@@ -49,19 +49,6 @@ def load_bag(path):
             out.append((t.to_sec(), topic, m))
     out.sort(key=lambda e: e[0])
     return out
-
-
-def load_map(yaml_path):
-    from composite_nav import _core
-    g = _core.load_map_yaml(yaml_path)
-    m = OccupancyGrid()
-    m.header.frame_id = "map"
-    m.info.resolution = g.resolution
-    m.info.width, m.info.height = g.width, g.height
-    m.info.origin.position.x, m.info.origin.position.y = g.origin_x, g.origin_y
-    m.info.origin.orientation.w = 1.0
-    m.data = g.data.reshape(-1).tolist()
-    return m
 
 
 def initialpose(x, y, cxx, cyy, caa):
@@ -81,7 +68,7 @@ def main():
     faults = rospy.get_param("~faults", [])
     schedule, jumps = split_clock_jumps(faults)
     repeats = int(rospy.get_param("~map_repeats", 2))
-    grid = load_map(rospy.get_param("~map_yaml"))
+    grid = load_map_msg(rospy.get_param("~map_yaml"))
 
     pub_clock = rospy.Publisher("/clock", Clock, queue_size=10)
     pub_tf = rospy.Publisher("/tf", TFMessage, queue_size=100)
