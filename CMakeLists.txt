@@ -58,6 +58,7 @@ add_library(composite_nav_core
   src/core/laser_yaw.cpp
   src/core/localizer.cpp
   src/core/navigation.cpp
+  src/core/noise_estimator.cpp
   src/core/navigator_inputs.cpp
   src/core/route.cpp
 )

@@ -42,5 +42,6 @@ float64 heading_error           # robot heading relative to the path direction f
 float64 now                     # the step's time as the core saw it, s (the header stamp, unrounded)
 float64 dt                      # s since the previous step
 float64 yaw_rate                # odometry yaw rate used for the prediction, rad/s
+float64 speed                   # odometry forward speed the noise estimator used, m/s (NaN: the navigator's own command)
 time vision_stamp               # stamp of the vision observation in use (0: none)
 time laser_stamp                # stamp of the localizer estimate in use (0: none)

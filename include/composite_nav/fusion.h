@@ -8,6 +8,7 @@
  */
 #pragma once
 
+#include <cmath>
 #include <string>
 
 namespace composite_nav {
@@ -23,6 +24,9 @@ struct YawSample {
   /// mix of eq. 13 (inverse-variance weighting); 1 for both = the paper's eq. 13. Does not
   /// enter the usability threshold (min_reliability acts on the reliabilities alone).
   double precision = 1.0;
+  /// Relative precision of the lateral offset for its own mix (same role as `precision`);
+  /// NaN: the lateral is mixed with the yaw's share.
+  double lateral_precision = NAN;
 };
 
 enum class FusionMode { Fusion = 0, VisionOnly = 1, LaserOnly = 2 };
@@ -43,6 +47,7 @@ struct FusedYaw {
   double lateral = 0.0;  ///< m (0 when invalid)
   double weight_vision = 0.0;  ///< effective reliabilities used, [0,1]
   double share_vision = 0.0;   ///< share of the vision in the fused yaw, [0,1] (reliability x precision)
+  double share_vision_lateral = 0.0;  ///< share of the vision in the fused lateral offset, [0,1]
   double weight_laser = 0.0;
   bool vision_fresh = false;
   bool laser_fresh = false;
@@ -61,7 +66,9 @@ double fuseEq13(double phi_v, double r_v, double phi_l, double r_l);
  * when it is valid, not stale (now - stamp <= stale_timeout, and not in the future by
  * more than that) and allowed by the mode; otherwise weight 0. The yaw is the weighted
  * mean computed as phi_l + w_v/(w_v+w_l) * wrap(phi_v - phi_l), identical to eq. 13 when
- * the two angles differ by less than pi. If the total weight is below min_reliability the
+ * the two angles differ by less than pi; the lateral offset is mixed likewise, with the
+ * shares of reliability x lateral_precision when both samples give one (else the yaw's). If
+ * the total weight is below min_reliability the
  * result is invalid with a reason; callers must then not steer by it.
  */
 FusedYaw fuseYaw(const YawSample& vision, const YawSample& laser, double now, const FusionParams& params);

@@ -22,6 +22,7 @@
 
 #include "composite_nav/fusion.h"
 #include "composite_nav/laser_yaw.h"
+#include "composite_nav/noise_estimator.h"
 #include "composite_nav/route.h"
 #include "composite_nav/vision.h"
 
@@ -84,6 +85,10 @@ struct NavOutput {
   double remaining = 0;      ///< m left on the current leg's path (from the progress estimate)
   double weight_vision = 0, weight_laser = 0;
   double share_vision = 0;  ///< share of the vision in the fused yaw (reliability x precision), [0,1]
+  double share_vision_lateral = 0;  ///< share of the vision in the fused lateral offset, [0,1]
+  /// The noise std the fusion weighs each source by (noise_estimation: the online estimate;
+  /// yaw in rad, lateral in m); NaN when not estimated.
+  double std_vision_yaw = NAN, std_laser_yaw = NAN, std_vision_lateral = NAN, std_laser_lateral = NAN;
   bool vision_fresh = false, laser_fresh = false, vision_gated = false, laser_gated = false;
   /// The laser pose lies outside the current aisle (farther than width/2 from its centre
   /// line, i.e. inside a cage row): the filter has jumped (often into a similar aisle), so
@@ -100,21 +105,46 @@ struct NavOutput {
 /**
  * Reliability-weighted fusion with staleness, gating and smoothing. step() returns the
  * fused yaw error towards the look-ahead point of the current path.
+ *
+ * With noise_estimation (improved model, precision_weighting on) each source's precision is
+ * the inverse of its noise variance estimated online (FusionNoiseEstimator,
+ * noise_estimator.h): yaw and lateral offset separately; the precision a sample comes with
+ * (the vision's nominal std, the laser's covariance) is only the prior of that estimate.
+ * The gates then work in standard deviations of the estimated noise (gate_sigmas): the
+ * pairwise gate on the difference of the two yaws against the sum of their variances, the
+ * innovations against the odometry-predicted state against the source's variance plus the
+ * fused one. Without it (and always for the paper's model) the precisions are taken as given
+ * and the gates are the fixed angle gate_yaw.
  */
 class YawFusion {
  public:
-  /** Fuses at `now`; `yaw_rate` (rad/s, odometry or IMU) predicts the state between samples. */
-  FusedYaw step(const YawSample& vision, const YawSample& laser, double now, double yaw_rate,
+  /** Fuses at `now`; `yaw_rate` (rad/s, odometry or IMU) predicts the state between samples,
+   *  and with `speed` (m/s, forward; odometry or the last command) it is the dead reckoning
+   *  the noise estimator measures the sources against. */
+  FusedYaw step(const YawSample& vision, const YawSample& laser, double now, double yaw_rate, double speed,
                 const NavigationParams& p, bool* vision_gated, bool* laser_gated);
+  /** A new path (leg): the state and the sources' reference lines go; the noise estimates stay. */
   void reset() {
     have_state_ = false;
     coast_since_ = -1;
+    noise_.newPath();
   }
+  /** Everything, the noise estimates too (a new route). */
+  void resetAll() {
+    reset();
+    noise_.reset();
+    seen_vision_ = seen_laser_ = -1;
+  }
+  /** The online estimator (its variances are what the last step weighed by, when enabled). */
+  const FusionNoiseEstimator& noise() const { return noise_; }
 
  private:
   bool have_state_ = false;
   double state_ = 0, last_t_ = 0;
+  double state_lateral_ = 0;  ///< m, the last fused lateral offset, carried by odometry
   double coast_since_ = -1;  ///< s; start of the current run of history-gated samples, -1 = none
+  FusionNoiseEstimator noise_;
+  double seen_vision_ = -1, seen_laser_ = -1;  ///< stamps of the samples already fed to noise_
 };
 
 /** Commands with kinematic limits: rate-limited towards a target (v, w). */
@@ -215,6 +245,10 @@ class Navigator {
   void setLaser(const LaserInput& l) { laser_ = l; }
   void setYawRate(double w) { yaw_rate_ = w; }
   double yawRate() const { return yaw_rate_; }
+  /** Forward speed from odometry (m/s) for the noise estimator's dead reckoning; NaN (the
+   *  default, or odometry gone stale) = the navigator's own last command. */
+  void setSpeed(double v) { speed_ = v; }
+  double speed() const { return speed_; }
 
   /** One control step at time `now` (s) after `dt` (s) since the previous one. */
   NavOutput step(double now, double dt);
@@ -243,6 +277,7 @@ class Navigator {
   VisionInput vision_;
   LaserInput laser_;
   double yaw_rate_ = 0;
+  double speed_ = NAN;
   int leg_ = 0;
   size_t next_stop_ = 0;
   bool turning_ = false;

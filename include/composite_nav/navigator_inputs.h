@@ -31,7 +31,8 @@ VisionParams visionPreset(Variant v, VisionParams base = VisionParams{});
 
 /**
  * The navigator's preset for a variant. Paper: eq. 13 on the paper's reliabilities (eq. 8-10
- * and the ellipse-only eq. 11-12), no gating, no smoothing, and no threshold beyond the
+ * and the ellipse-only eq. 11-12), no gating, no smoothing, no online noise estimation
+ * (noise_estimation off), and no threshold beyond the
  * paper's own (eq. 13 is undefined only at R_v + R_l = 0). Improved: `base` as it is
  * (the improved reliabilities, gating and smoothing are the defaults).
  */

@@ -55,7 +55,16 @@ FusedYaw fuseYaw(const YawSample& v, const YawSample& l, double now, const Fusio
   f.share_vision = a;
   const double lv = use_v ? v.yaw : 0.0, ll = use_l ? l.yaw : 0.0;
   f.yaw = (f.weight_laser == 0.0) ? wrapAngle(lv) : wrapAngle(ll + a * wrapAngle(lv - ll));
-  f.lateral = a * (use_v ? v.lateral : 0.0) + (1.0 - a) * (use_l ? l.lateral : 0.0);
+  // The lateral offset has its own noise (a source can be good at one and poor at the
+  // other): its own precisions when both give one.
+  double a_lat = a;
+  if (std::isfinite(v.lateral_precision) && std::isfinite(l.lateral_precision) && v.lateral_precision > 0 &&
+      l.lateral_precision > 0) {
+    const double qv = f.weight_vision * v.lateral_precision, ql = f.weight_laser * l.lateral_precision;
+    if (qv + ql > 0) a_lat = qv / (qv + ql);
+  }
+  f.share_vision_lateral = a_lat;
+  f.lateral = a_lat * (use_v ? v.lateral : 0.0) + (1.0 - a_lat) * (use_l ? l.lateral : 0.0);
   f.dominant = a >= 0.5 ? Source::Vision : Source::Laser;
   f.valid = true;
   f.reason = !use_v ? "vision_unavailable" : (!use_l ? "laser_unavailable" : "ok");

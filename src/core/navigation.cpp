@@ -21,6 +21,8 @@ double approach(double x, double target, double step) {
 constexpr double kApproachMaxAngle = 2.0 * M_PI / 180.0;  // rad
 constexpr double kApproachMaxGap = 0.05;                  // m
 constexpr double kApproachMaxHeading = 20.0 * M_PI / 180.0;  // rad
+constexpr double kMinStdYaw = 1e-3;      // rad, floor of the estimated noise (YawFusion::step)
+constexpr double kMinStdLateral = 1e-3;  // m
 }  // namespace
 
 void NavigationParams::validate() const {
@@ -84,28 +86,87 @@ bool leadsInto(const PathSegment& path, const PathSegment& next) {
 }
 
 FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, double now, double yaw_rate,
-                         const NavigationParams& p, bool* vision_gated, bool* laser_gated) {
+                         double speed, const NavigationParams& p, bool* vision_gated, bool* laser_gated) {
   YawSample v = vision_in, l = laser_in;
   *vision_gated = *laser_gated = false;
   const double dt = have_state_ ? std::max(0.0, now - last_t_) : 0.0;
-  const double pred = have_state_ ? wrapAngle(state_ + yaw_rate * dt) : 0.0;
+  const bool adaptive =
+      p.noise_estimation && p.precision_weighting && p.reliability_model != VisionReliabilityModel::Paper;
+  // The prediction of the look-ahead yaw y = psi + atan(d / L): the robot's rotation, and
+  // (with the noise estimation, whose gates are tight enough to see it) the change of the
+  // look-ahead angle as the robot moves sideways, dy/dt = w + v sin(psi) / (L (1 + (d/L)^2)).
+  double rate = yaw_rate;
+  if (adaptive && have_state_ && std::isfinite(speed)) {
+    const double L = p.lookahead, d = state_lateral_;
+    const double psi = state_ + std::atan2(-d, L);
+    rate += speed * std::sin(psi) / (L * (1.0 + (d / L) * (d / L)));
+    state_lateral_ += speed * std::sin(psi) * dt;
+  }
+  const double pred = have_state_ ? wrapAngle(state_ + rate * dt) : 0.0;
   FusionParams fp;
   fp.mode = p.mode;
   fp.stale_timeout = p.stale_timeout;
   fp.min_reliability = p.min_reliability;
+  auto fresh = [&](const YawSample& s) { return s.valid && s.stamp >= 0 && now - s.stamp <= p.stale_timeout; };
+  // Online noise: every new sample of a source feeds its estimate, whatever the mode and
+  // the gates (a gated sample is evidence of noise too); the precision a sample came with
+  // seeds the estimate (lateral variance; the yaw's through the look-ahead).
+  SourceVariance sv, sl;
+  if (adaptive) {
+    noise_.advance(now, speed, yaw_rate);
+    const NoiseEstimatorConfig c{p.noise_tau, p.noise_ref_tau, p.noise_huber, p.lookahead, kMinStdYaw, kMinStdLateral};
+    auto feed = [&](const YawSample& s, double* seen, bool is_vision) {
+      if (!fresh(s) || s.stamp == *seen) return;
+      const double pl = (std::isfinite(s.precision) && s.precision > 0) ? 1.0 / s.precision : NAN;
+      const double py = pl / (p.lookahead * p.lookahead);
+      if (is_vision)
+        noise_.addVision(s.yaw, s.lateral, s.stamp, py, pl, p.stale_timeout, c);
+      else
+        noise_.addLaser(s.yaw, s.lateral, s.stamp, py, pl, p.stale_timeout, c);
+      *seen = s.stamp;
+    };
+    feed(v, &seen_vision_, true);
+    feed(l, &seen_laser_, false);
+    // Floors of 1 mrad / 1 mm: below the resolution of either sensor (a laser beam every
+    // 4 mrad, a pixel ~2 mm at the look-ahead), they keep exact (simulated) sensors finite
+    // and the gates from closing on discretisation error.
+    auto floored = [](SourceVariance var) {
+      if (var.known()) {
+        var.yaw = std::max(var.yaw, kMinStdYaw * kMinStdYaw);
+        var.lateral = std::max(var.lateral, kMinStdLateral * kMinStdLateral);
+      }
+      return var;
+    };
+    sv = floored(noise_.vision());
+    sl = floored(noise_.laser());
+    auto setPrecision = [](YawSample* s, const SourceVariance& var) {
+      if (!var.known()) return;
+      s->precision = 1.0 / var.yaw;
+      s->lateral_precision = 1.0 / var.lateral;
+    };
+    setPrecision(&v, sv);
+    setPrecision(&l, sl);
+  }
+  const bool sigma_gates = adaptive && sv.known() && sl.known();
+  const double var_v = sigma_gates ? sv.yaw : NAN, var_l = sigma_gates ? sl.yaw : NAN;
   if (p.gating && p.mode == FusionMode::Fusion && have_state_) {
     // A source is an outlier only when there is a consistent alternative: it is far from
     // the prediction and from the other source, while the other agrees with the
     // prediction. Without an alternative nothing is rejected (no lock-out).
-    auto fresh = [&](const YawSample& s) { return s.valid && s.stamp >= 0 && now - s.stamp <= p.stale_timeout; };
     if (fresh(v) && fresh(l)) {
       const double dv = std::abs(wrapAngle(v.yaw - pred)), dl = std::abs(wrapAngle(l.yaw - pred));
       const double dvl = std::abs(wrapAngle(v.yaw - l.yaw));
-      if (dvl > p.gate_yaw) {
-        if (dv > p.gate_yaw && dl <= p.gate_yaw) {
+      // The same test in either unit: fixed angles, or standard deviations of the estimated
+      // noise (the state's own variance taken as the fused one, 1 / (1/var_v + 1/var_l)).
+      const double var_f = sigma_gates ? 1.0 / (1.0 / var_v + 1.0 / var_l) : NAN;
+      const double g_vl = sigma_gates ? p.gate_sigmas * std::sqrt(var_v + var_l) : p.gate_yaw;
+      const double g_v = sigma_gates ? p.gate_sigmas * std::sqrt(var_v + var_f) : p.gate_yaw;
+      const double g_l = sigma_gates ? p.gate_sigmas * std::sqrt(var_l + var_f) : p.gate_yaw;
+      if (dvl > g_vl) {
+        if (dv > g_v && dl <= g_l) {
           v.valid = false;
           *vision_gated = true;
-        } else if (dl > p.gate_yaw && dv <= p.gate_yaw) {
+        } else if (dl > g_l && dv <= g_v) {
           l.valid = false;
           *laser_gated = true;
         }
@@ -119,7 +180,15 @@ FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, 
   // turned; steering by it turned the fused yaw 0.15 rad and cost a centimetre of line.
   // Such a sample is replaced by the prediction, for at most gate_max_coast: a change that
   // persists is real (or the state is wrong) and is then accepted.
-  const bool outside_gate = f.valid && have_state_ && std::abs(wrapAngle(f.yaw - pred)) > p.gate_yaw;
+  double history_gate = p.gate_yaw;
+  if (adaptive && f.valid) {
+    // The fused sample's variance from the sources it used; the prediction's taken as the same.
+    double info = 0;
+    if (f.weight_vision > 0 && sv.known()) info += 1.0 / sv.yaw;
+    if (f.weight_laser > 0 && sl.known()) info += 1.0 / sl.yaw;
+    if (info > 0) history_gate = p.gate_sigmas * std::sqrt(2.0 / info);
+  }
+  const bool outside_gate = f.valid && have_state_ && std::abs(wrapAngle(f.yaw - pred)) > history_gate;
   if (outside_gate && p.gating && p.mode == FusionMode::Fusion && p.gate_max_coast > 0) {
     if (coast_since_ < 0) coast_since_ = now;
     if (now - coast_since_ < p.gate_max_coast) {
@@ -144,6 +213,7 @@ FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, 
       state_ = f.yaw;
     }
     f.yaw = state_;
+    state_lateral_ = f.lateral;
     have_state_ = true;
   } else if (have_state_) {
     state_ = pred;
@@ -212,7 +282,7 @@ void Navigator::setRoute(const std::vector<RouteLeg>& route) {
   last_along_ = 0;
   last_laser_stamp_ = -1;
   turning_ = false;
-  fusion_.reset();
+  fusion_.resetAll();
 }
 
 NavOutput Navigator::finish(double v_target, double w_target, double dt, NavPhase phase, const std::string& why,
@@ -390,7 +460,8 @@ NavOutput Navigator::step(double now, double dt) {
   NavigationParams fp = P;
   fp.mode = allowedSources(lv, approach != nullptr && vs.valid, laser_usable);
   bool vg = false, lg = false;
-  const FusedYaw f = fusion_.step(vs, ls, now, yaw_rate_, fp, &vg, &lg);
+  const double speed = std::isfinite(speed_) ? speed_ : cmd_.v();
+  const FusedYaw f = fusion_.step(vs, ls, now, yaw_rate_, speed, fp, &vg, &lg);
   out.vision_gated = vg;
   out.laser_gated = lg;
   out.vision_fresh = f.vision_fresh;
@@ -398,6 +469,14 @@ NavOutput Navigator::step(double now, double dt) {
   out.weight_vision = f.weight_vision;
   out.weight_laser = f.weight_laser;
   out.share_vision = f.share_vision;
+  out.share_vision_lateral = f.share_vision_lateral;
+  if (P.noise_estimation && P.precision_weighting && P.reliability_model != VisionReliabilityModel::Paper) {
+    const SourceVariance sv = fusion_.noise().vision(), sl = fusion_.noise().laser();
+    out.std_vision_yaw = std::sqrt(sv.yaw);
+    out.std_vision_lateral = std::sqrt(sv.lateral);
+    out.std_laser_yaw = std::sqrt(sl.yaw);
+    out.std_laser_lateral = std::sqrt(sl.lateral);
+  }
   out.fused_valid = f.valid;
   out.yaw_fused = f.yaw;
   out.lateral_fused = f.lateral;

@@ -23,6 +23,8 @@ NavigationParams navigationPreset(Variant v, NavigationParams p) {
     p.reliability_model = VisionReliabilityModel::Paper;
     p.gating = false;
     p.smoothing_tau = 0.0;
+    // eq. 13 weighs by the reliabilities alone: no online noise estimate either.
+    p.noise_estimation = false;
     // eq. 13 is undefined only at R_v + R_l = 0: no threshold of ours beyond that.
     p.min_reliability = 1e-6;
   }

@@ -194,6 +194,7 @@ class FusionNodelet : public nodelet::Nodelet {
     navigator_->setVision(VisionInput{});
     navigator_->setLaser(LaserInput{});
     navigator_->setYawRate(0.0);
+    navigator_->setSpeed(NAN);
     vision_gate_.reset();
     laser_gate_.reset();
     last_vision_rx_ = last_laser_rx_ = last_odom_rx_ = last_cmd_in_rx_ = -1;
@@ -303,6 +304,10 @@ class FusionNodelet : public nodelet::Nodelet {
     }
     last_odom_rx_ = now;
     navigator_->setYawRate(w);
+    // The forward speed feeds the fusion's noise estimator (dead reckoning); a bad one is
+    // left out (the navigator then uses its own command) rather than dropping the message.
+    const double v = msg->twist.twist.linear.x;
+    navigator_->setSpeed(finite(v) && std::abs(v) < 10.0 ? v : NAN);
   }
 
   void onCmdIn(const geometry_msgs::TwistConstPtr& msg) {
@@ -346,7 +351,10 @@ class FusionNodelet : public nodelet::Nodelet {
     const double dt = last_step_ > 0 ? std::min(now - last_step_, 0.5) : 1.0 / control_rate_;
     last_step_ = now;
     // Odometry older than the staleness limit predicts nothing.
-    if (now - last_odom_rx_ > navigator_->params().stale_timeout) navigator_->setYawRate(0.0);
+    if (now - last_odom_rx_ > navigator_->params().stale_timeout) {
+      navigator_->setYawRate(0.0);
+      navigator_->setSpeed(NAN);
+    }
     const NavOutput out = navigator_->step(now, dt);
 
     double v = out.v, w = out.w;
@@ -393,6 +401,7 @@ class FusionNodelet : public nodelet::Nodelet {
     last_out_ = out;
     last_reason_ = reason;
     const double yaw_rate_used = navigator_->yawRate();
+    const double speed_used = navigator_->speed();
     ++steps_;
 
     geometry_msgs::Twist cmd;
@@ -427,6 +436,7 @@ class FusionNodelet : public nodelet::Nodelet {
     st->now = now;
     st->dt = dt;
     st->yaw_rate = yaw_rate_used;
+    st->speed = speed_used;
     st->vision_stamp = vision_gate_.last();
     st->laser_stamp = laser_gate_.last();
     state_pub_.publish(st);

@@ -197,6 +197,7 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
         if t + 1e-9 >= next_ctrl:
             next_ctrl += ctrl_dt
             nav.set_yaw_rate(s.odom_twist[1])
+            nav.set_speed(s.odom_twist[0])
             o = nav.step(t, ctrl_dt)
             v, w = o.v, o.w
             if math.hypot(s.gt_pose[0] - anchor[1][0], s.gt_pose[1] - anchor[1][1]) > 0.01:
@@ -207,7 +208,8 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
                          o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
                          float(o.laser_gated), float(o.leg)))
             if rec is not None:
-                rec["steps"].append(SimpleNamespace(now=t, dt=ctrl_dt, yaw_rate=s.odom_twist[1], vision_stamp=last_vision,
+                rec["steps"].append(SimpleNamespace(now=t, dt=ctrl_dt, yaw_rate=s.odom_twist[1], speed=s.odom_twist[0],
+                                                    vision_stamp=last_vision,
                                                     laser_stamp=last_laser, yaw_fused=o.yaw_fused, cmd_v=o.v,
                                                     cmd_w=o.w, valid=o.fused_valid))
             if progress is not None:

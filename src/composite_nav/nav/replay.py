@@ -131,6 +131,7 @@ def replay(params, route_spec, observations: Mapping[int, object], statuses: Map
                 nav.set_laser(_core.laser_input(localizer_estimate(s)))
                 cur_l = lk
         nav.set_yaw_rate(st.yaw_rate)
+        nav.set_speed(getattr(st, "speed", math.nan))
         o = nav.step(st.now, st.dt)
         res.steps += 1
         res.valid_steps += int(bool(st.valid))
