@@ -59,6 +59,9 @@ struct NoiseEstimatorConfig {
   /// Smallest std the Huber limit assumes (rad, m): a source that has been exact so far
   /// still gets its next residual limited, not passed whole.
   double min_std_yaw = 1e-3, min_std_lateral = 1e-3;
+  /// s: two residuals (one per source) at most this far apart count as simultaneous for the
+  /// common-mode (odometry) estimate
+  double pair_window = 0.15;
 };
 
 /** A planar pose in the odometry frame: m, m, rad (not wrapped). */
@@ -122,16 +125,23 @@ class SourceNoise {
   /** The line of the latest sample (for the disagreement), and its stamp (s; -1 = none). */
   const ImpliedLine& lastLine() const { return last_; }
   double lastStamp() const { return last_stamp_; }
+  /** The Huber-limited residuals of the latest sample that had a reference (rad, m), and
+   *  its stamp (s; -1 = none yet). */
+  double residualYaw() const { return res_yaw_; }
+  double residualLateral() const { return res_lat_; }
+  double residualStamp() const { return res_stamp_; }
   /** A new path: the lines are dropped, the moments kept. */
   void forgetLine() {
     ref_ = ImpliedLine{};
     last_ = ImpliedLine{};
+    res_stamp_ = -1;
   }
   void reset() { *this = SourceNoise(); }
 
  private:
   ImpliedLine ref_, last_;
   double last_stamp_ = -1;
+  double res_yaw_ = 0, res_lat_ = 0, res_stamp_ = -1;
   ResidualMoments yaw_, lat_;
 };
 
@@ -183,6 +193,7 @@ class FusionNoiseEstimator {
   OdometryTrack odom_;
   SourceNoise src_[2];
   double d_yaw_ = NAN, d_lat_ = NAN, d_stamp_ = -1;
+  double h_yaw_ = NAN, h_lat_ = NAN, h_stamp_ = -1;  ///< mean square of simultaneous residual differences
 };
 
 }  // namespace composite_nav

@@ -124,6 +124,9 @@ bool SourceNoise::update(double yaw, double lateral, double stamp, const OdomPos
   ref_.phi = phi;
   ref_.qx = odom.x + d_new * std::sin(phi);
   ref_.qy = odom.y - d_new * std::cos(phi);
+  res_yaw_ = ryl;
+  res_lat_ = rdl;
+  res_stamp_ = stamp;
   return true;
 }
 
@@ -146,29 +149,47 @@ bool FusionNoiseEstimator::add(int k, double yaw, double lateral, double stamp, 
     d_lat_ = std::isfinite(d_lat_) ? d_lat_ + a * (rd * rd - d_lat_) : rd * rd;
     d_stamp_ = stamp;
   }
+  // The common part: both sources are measured against the same odometry, whose error
+  // (a yaw-rate bias turns every reference line alike) is in both residuals. The mean square
+  // of the difference of two residuals taken at about the same time has it cancelled:
+  // Delta = s_v + s_l, while q_v = s_v + c and q_l = s_l + c (the three-cornered hat).
+  const SourceNoise& me = src_[k];
+  if (me.residualStamp() == stamp && o.residualStamp() >= 0 && std::abs(stamp - o.residualStamp()) <= c.pair_window) {
+    const double dy = me.residualYaw() - o.residualYaw(), dd = me.residualLateral() - o.residualLateral();
+    const double dt = h_stamp_ >= 0 ? std::max(0.0, stamp - h_stamp_) : 0.0;
+    const double a = 1.0 - std::exp(-std::min(dt, c.tau) / c.tau);
+    h_yaw_ = std::isfinite(h_yaw_) ? h_yaw_ + a * (dy * dy - h_yaw_) : dy * dy;
+    h_lat_ = std::isfinite(h_lat_) ? h_lat_ + a * (dd * dd - h_lat_) : dd * dd;
+    h_stamp_ = stamp;
+  }
   return true;
 }
 
 SourceVariance FusionNoiseEstimator::variance(int k) const {
   // q_k plus source k's share of the disagreement that the two self-consistencies leave
   // unexplained; the share follows the drift evidence m^2, or q when neither drifts.
-  auto one = [&](const ResidualMoments& mine, const ResidualMoments& other, double d) -> double {
+  auto one = [&](const ResidualMoments& mine, const ResidualMoments& other, double h, double d) -> double {
     if (!std::isfinite(mine.q)) return NAN;
-    if (!std::isfinite(other.q) || !std::isfinite(d)) return mine.q;
-    const double excess = std::max(0.0, d - mine.q - other.q);
-    const double em = mine.m * mine.m, eo = other.m * other.m;
-    double share = 0.5;
-    if (em + eo > 0)
-      share = em / (em + eo);
-    else if (mine.q + other.q > 0)
-      share = mine.q / (mine.q + other.q);
-    return mine.q + share * excess;
+    if (!std::isfinite(other.q)) return mine.q;
+    // Own noise without the common (odometry) part, when the pair has been seen together.
+    double sm = mine.q, so = other.q;
+    if (std::isfinite(h)) {
+      sm = std::max(0.0, 0.5 * (mine.q - other.q + h));
+      so = std::max(0.0, 0.5 * (other.q - mine.q + h));
+    }
+    if (!std::isfinite(d)) return sm;
+    // The disagreement the two do not explain: a slow error of one of them, shared out in
+    // proportion to their own noise (a source noisy at short time scales is the likelier
+    // one to be wrong at long ones; a drifting one has a large own noise already).
+    const double excess = std::max(0.0, d - sm - so);
+    const double share = (sm + so > 0) ? sm / (sm + so) : 0.5;
+    return sm + share * excess;
   };
   const SourceNoise& me = src_[k];
   const SourceNoise& ot = src_[1 - k];
   SourceVariance v;
-  v.yaw = one(me.yaw(), ot.yaw(), d_yaw_);
-  v.lateral = one(me.lateral(), ot.lateral(), d_lat_);
+  v.yaw = one(me.yaw(), ot.yaw(), h_yaw_, d_yaw_);
+  v.lateral = one(me.lateral(), ot.lateral(), h_lat_, d_lat_);
   return v;
 }
 

@@ -3,9 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <vector>
 
 #include "composite_nav/angles.h"
 #include "composite_nav/fusion.h"
+#include "composite_nav/navigation.h"
+#include "composite_nav/navigator_inputs.h"
 #include "composite_nav/vision.h"
 
 using namespace composite_nav;
@@ -119,4 +123,108 @@ TEST(Angles, Wrap) {
   EXPECT_NEAR(wrapAngle(3 * M_PI / 2), -M_PI / 2, 1e-12);
   EXPECT_NEAR(wrapAngle(-M_PI), M_PI, 1e-12);
   EXPECT_NEAR(wrapAngle(0.1), 0.1, 1e-12);
+}
+
+// ---- Online noise estimation (YawFusion with noise_estimation, noise_estimator.h) ----------
+// Streams with a known truth: a robot weaving gently along a straight path (the x axis) at
+// 0.4 m/s, exact odometry, a vision at 15 Hz and a laser at 10 Hz each reading the true
+// look-ahead yaw and lateral offset plus their own noise (and, where said, a drift).
+namespace {
+struct Truth {
+  double x = 0, y = 0, th = 0;  // pose; the path is the x axis, so lateral = y and psi = th
+};
+
+struct SourceModel {
+  double rate = 15.0;          // Hz
+  double std_yaw = 0.01;       // rad
+  double std_lat = 0.01;       // m
+  double reliability = 0.8;
+  double prior_std_lat = 0.005;  // m, the precision the sample comes with (prior)
+  double drift_per_m = 0.0;    // m of lateral error per m travelled (the pose slides sideways)
+};
+
+struct StepLog {
+  double t, share_vision, share_vision_lateral, fused_yaw, fused_lat, true_yaw, true_lat;
+  bool laser_gated, vision_gated;
+};
+
+// `noise_change(t, &vision, &laser)` may change the models during the run.
+template <class Change>
+std::vector<StepLog> runStreams(NavigationParams p, SourceModel vm, SourceModel lm, double duration, unsigned seed,
+                                Change noise_change) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  p.mode = FusionMode::Fusion;
+  const double L = p.lookahead, v = 0.4, dt = 0.05;
+  Truth tr;
+  tr.y = 0.03;
+  YawFusion fusion;
+  YawSample vs, ls;
+  double next_v = 0, next_l = 0.02;
+  std::vector<StepLog> out;
+  for (double t = 0; t < duration; t += dt) {
+    noise_change(t, &vm, &lm);
+    // A gentle weave: w = 0.15 sin(2 pi t / 6) rad/s.
+    const double w = 0.15 * std::sin(2 * M_PI * t / 6.0);
+    const double th_mid = tr.th + 0.5 * w * dt;
+    tr.x += v * std::cos(th_mid) * dt;
+    tr.y += v * std::sin(th_mid) * dt;
+    tr.th += w * dt;
+    const double true_yaw = tr.th + std::atan2(tr.y, L);
+    auto sample = [&](const SourceModel& m, double stamp) {
+      YawSample s;
+      s.valid = true;
+      s.stamp = stamp;
+      const double lat = tr.y + m.drift_per_m * tr.x + m.std_lat * n01(rng);
+      s.lateral = lat;
+      s.yaw = tr.th + std::atan2(lat, L) + m.std_yaw * n01(rng);
+      s.reliability = m.reliability;
+      s.precision = 1.0 / (m.prior_std_lat * m.prior_std_lat);
+      return s;
+    };
+    if (t + 1e-9 >= next_v) {
+      vs = sample(vm, t);
+      next_v += 1.0 / vm.rate;
+    }
+    if (t + 1e-9 >= next_l) {
+      ls = sample(lm, t);
+      next_l += 1.0 / lm.rate;
+    }
+    bool vg = false, lg = false;
+    const FusedYaw f = fusion.step(vs, ls, t, w, v, p, &vg, &lg);
+    out.push_back({t, f.share_vision, f.share_vision_lateral, f.yaw, f.lateral, true_yaw, tr.y, lg, vg});
+  }
+  return out;
+}
+
+std::vector<StepLog> runStreams(NavigationParams p, SourceModel vm, SourceModel lm, double duration, unsigned seed) {
+  return runStreams(p, vm, lm, duration, seed, [](double, SourceModel*, SourceModel*) {});
+}
+
+// Mean of `field` over the steps with t0 <= t < t1; a gated laser counts as share 1 of the vision.
+double meanShare(const std::vector<StepLog>& log, double t0, double t1, bool lateral = false) {
+  double s = 0;
+  int n = 0;
+  for (const auto& e : log)
+    if (e.t >= t0 && e.t < t1) {
+      s += e.laser_gated ? 1.0 : (lateral ? e.share_vision_lateral : e.share_vision);
+      ++n;
+    }
+  return n ? s / n : NAN;
+}
+}  // namespace
+
+TEST(NoiseEstimation, EqualNoiseGivesEqualWeightsWhateverThePriors) {
+  // Same noise, same reliability; the priors say the vision is 4x as precise (the constant
+  // found on one house): after a few noise_tau the weights are the data's, ~1/2 each.
+  const NavigationParams p = navigationPreset(Variant::Improved);
+  SourceModel vm, lm;
+  vm.prior_std_lat = 0.005;
+  lm.prior_std_lat = 0.02;
+  lm.rate = 15.0;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const auto log = runStreams(p, vm, lm, 20.0, seed);
+    EXPECT_NEAR(meanShare(log, 3.0, 20.0), 0.5, 0.1) << "seed " << seed;
+    EXPECT_NEAR(meanShare(log, 3.0, 20.0, true), 0.5, 0.1) << "seed " << seed;
+  }
 }

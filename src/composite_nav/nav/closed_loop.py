@@ -206,7 +206,7 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
                 break  # stopped for good (a source that never comes back) or stuck at a row
             rows.append((t, *s.gt_pose, o.v, o.w, o.yaw_vision, o.yaw_laser, o.yaw_fused, o.weight_vision,
                          o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
-                         float(o.laser_gated), float(o.leg)))
+                         float(o.laser_gated), float(o.leg), o.share_vision, o.std_vision_yaw, o.std_laser_yaw))
             if rec is not None:
                 rec["steps"].append(SimpleNamespace(now=t, dt=ctrl_dt, yaw_rate=s.odom_twist[1], speed=s.odom_twist[0],
                                                     vision_stamp=last_vision,
@@ -216,7 +216,8 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
                 progress(o.along)
     a = np.array(rows, dtype=float)
     names = ["t", "x", "y", "yaw", "v", "w", "yaw_vision", "yaw_laser", "yaw_fused", "weight_vision",
-             "weight_laser", "fused_valid", "phase", "vision_gated", "laser_gated", "leg"]
+             "weight_laser", "fused_valid", "phase", "vision_gated", "laser_gated", "leg", "share_vision",
+             "std_vision_yaw", "std_laser_yaw"]
     log = {n: a[:, i] for i, n in enumerate(names)}
     xy = a[:, 1:3]
     # Lateral / angular deviation of each sample from the aisle leg it belongs to; samples
