@@ -59,9 +59,6 @@ struct NoiseEstimatorConfig {
   /// Smallest std the Huber limit assumes (rad, m): a source that has been exact so far
   /// still gets its next residual limited, not passed whole.
   double min_std_yaw = 1e-3, min_std_lateral = 1e-3;
-  /// s: two residuals (one per source) at most this far apart count as simultaneous for the
-  /// common-mode (odometry) estimate
-  double pair_window = 0.15;
 };
 
 /** A planar pose in the odometry frame: m, m, rad (not wrapped). */
@@ -193,7 +190,13 @@ class FusionNoiseEstimator {
   OdometryTrack odom_;
   SourceNoise src_[2];
   double d_yaw_ = NAN, d_lat_ = NAN, d_stamp_ = -1;
-  double h_yaw_ = NAN, h_lat_ = NAN, h_stamp_ = -1;  ///< mean square of simultaneous residual differences
+  struct OwnNoise {
+    double yaw = NAN, lateral = NAN;              ///< own variance
+    double drift_yaw = NAN, drift_lateral = NAN;  ///< drift evidence
+    double stamp = -1;
+  };
+  double mean_d_yaw_ = NAN, mean_d_lat_ = NAN;  ///< slow mean of vision - laser
+  OwnNoise own_[2];  ///< mean of (own residual) x (difference from the other source)
 };
 
 }  // namespace composite_nav

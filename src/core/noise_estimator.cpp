@@ -134,62 +134,79 @@ bool FusionNoiseEstimator::add(int k, double yaw, double lateral, double stamp, 
                                double other_fresh_for, const NoiseEstimatorConfig& c) {
   OdomPose pose;
   if (!odom_.poseAt(stamp, &pose)) return false;
-  if (!src_[k].update(yaw, lateral, stamp, pose, pvy, pvl, c)) return false;
+  SourceNoise& me = src_[k];
+  if (!me.update(yaw, lateral, stamp, pose, pvy, pvl, c)) return false;
   // The disagreement: this sample against the other source's latest line, carried to this
   // sample's pose by odometry (the two sources are sampled at different times).
   const SourceNoise& o = src_[1 - k];
-  if (o.lastLine().valid && std::abs(stamp - o.lastStamp()) <= other_fresh_for) {
-    double yo = 0, dlo = 0;
-    o.lastLine().predict(pose, c.lookahead, &yo, &dlo);
-    const double ry = limited(wrapAngle(yaw - yo), d_yaw_, c.huber_k, c.min_std_yaw);
-    const double rd = limited(lateral - dlo, d_lat_, c.huber_k, c.min_std_lateral);
-    const double dt = d_stamp_ >= 0 ? std::max(0.0, stamp - d_stamp_) : 0.0;
-    const double a = 1.0 - std::exp(-std::min(dt, c.tau) / c.tau);
-    d_yaw_ = std::isfinite(d_yaw_) ? d_yaw_ + a * (ry * ry - d_yaw_) : ry * ry;
-    d_lat_ = std::isfinite(d_lat_) ? d_lat_ + a * (rd * rd - d_lat_) : rd * rd;
-    d_stamp_ = stamp;
-  }
-  // The common part: both sources are measured against the same odometry, whose error
-  // (a yaw-rate bias turns every reference line alike) is in both residuals. The mean square
-  // of the difference of two residuals taken at about the same time has it cancelled:
-  // Delta = s_v + s_l, while q_v = s_v + c and q_l = s_l + c (the three-cornered hat).
-  const SourceNoise& me = src_[k];
-  if (me.residualStamp() == stamp && o.residualStamp() >= 0 && std::abs(stamp - o.residualStamp()) <= c.pair_window) {
-    const double dy = me.residualYaw() - o.residualYaw(), dd = me.residualLateral() - o.residualLateral();
-    const double dt = h_stamp_ >= 0 ? std::max(0.0, stamp - h_stamp_) : 0.0;
-    const double a = 1.0 - std::exp(-std::min(dt, c.tau) / c.tau);
-    h_yaw_ = std::isfinite(h_yaw_) ? h_yaw_ + a * (dy * dy - h_yaw_) : dy * dy;
-    h_lat_ = std::isfinite(h_lat_) ? h_lat_ + a * (dd * dd - h_lat_) : dd * dd;
-    h_stamp_ = stamp;
-  }
+  if (!(o.lastLine().valid && std::abs(stamp - o.lastStamp()) <= other_fresh_for)) return true;
+  double yo = 0, dlo = 0;
+  o.lastLine().predict(pose, c.lookahead, &yo, &dlo);
+  const double dy = limited(wrapAngle(yaw - yo), d_yaw_, c.huber_k, c.min_std_yaw);
+  const double dd = limited(lateral - dlo, d_lat_, c.huber_k, c.min_std_lateral);
+  const double dt = d_stamp_ >= 0 ? std::max(0.0, stamp - d_stamp_) : 0.0;
+  const double a = 1.0 - std::exp(-std::min(dt, c.tau) / c.tau);
+  d_yaw_ = std::isfinite(d_yaw_) ? d_yaw_ + a * (dy * dy - d_yaw_) : dy * dy;
+  d_lat_ = std::isfinite(d_lat_) ? d_lat_ + a * (dd * dd - d_lat_) : dd * dd;
+  d_stamp_ = stamp;
+  // The own noise: this sample's residual against its own reference, times its difference
+  // from the other source. With r = e_k + c - (reference error) and diff = e_k - e_o, the
+  // odometry's error c (common to both sources' residuals, absent from their difference)
+  // and the other source's noise drop out of the mean: E[r diff] = var(e_k), plus, for a
+  // source drifting away, its lag times its growing offset.
+  // The difference is taken about its slow mean (time constant ref_tau, the reference's):
+  // a standing offset between the two would otherwise multiply every residual's noise.
+  // The product with that slow mean is the drift evidence: a source drifting away from the
+  // other has residuals of the sign of the offset it builds.
+  const double sign = k == 0 ? 1.0 : -1.0;  // the mean is kept as vision - laser
+  const double b = 1.0 - std::exp(-std::min(dt, c.ref_tau) / c.ref_tau);
+  mean_d_yaw_ = std::isfinite(mean_d_yaw_) ? mean_d_yaw_ + b * (sign * dy - mean_d_yaw_) : sign * dy;
+  mean_d_lat_ = std::isfinite(mean_d_lat_) ? mean_d_lat_ + b * (sign * dd - mean_d_lat_) : sign * dd;
+  if (me.residualStamp() != stamp) return true;
+  OwnNoise& g = own_[k];
+  const double ga = g.stamp >= 0 ? 1.0 - std::exp(-std::min(stamp - g.stamp, c.tau) / c.tau) : 1.0;
+  const double fy = dy - sign * mean_d_yaw_, fl = dd - sign * mean_d_lat_;
+  const double py = me.residualYaw() * fy, pl = me.residualLateral() * fl;
+  const double ey = me.residualYaw() * sign * mean_d_yaw_, el = me.residualLateral() * sign * mean_d_lat_;
+  auto ew = [&](double* x, double target, double init) {
+    *x = std::isfinite(*x) ? *x + ga * (target - *x) : init;
+  };
+  ew(&g.yaw, py, std::isfinite(me.yaw().q) ? me.yaw().q : py);
+  ew(&g.lateral, pl, std::isfinite(me.lateral().q) ? me.lateral().q : pl);
+  ew(&g.drift_yaw, ey, ey);
+  ew(&g.drift_lateral, el, el);
+  g.stamp = stamp;
   return true;
 }
 
 SourceVariance FusionNoiseEstimator::variance(int k) const {
-  // q_k plus source k's share of the disagreement that the two self-consistencies leave
-  // unexplained; the share follows the drift evidence m^2, or q when neither drifts.
-  auto one = [&](const ResidualMoments& mine, const ResidualMoments& other, double h, double d) -> double {
-    if (!std::isfinite(mine.q)) return NAN;
-    if (!std::isfinite(other.q)) return mine.q;
-    // Own noise without the common (odometry) part, when the pair has been seen together.
-    double sm = mine.q, so = other.q;
-    if (std::isfinite(h)) {
-      sm = std::max(0.0, 0.5 * (mine.q - other.q + h));
-      so = std::max(0.0, 0.5 * (other.q - mine.q + h));
-    }
-    if (!std::isfinite(d)) return sm;
-    // The disagreement the two do not explain: a slow error of one of them, shared out in
-    // proportion to their own noise (a source noisy at short time scales is the likelier
-    // one to be wrong at long ones; a drifting one has a large own noise already).
+  // The own noise (from the product with the disagreement once the pair has been seen
+  // together, else the self-consistency q), plus this source's share of the disagreement
+  // the two own noises do not explain: a slow error of one of them that neither residual
+  // shows (a consistently wrong line), shared out in proportion to the own noise.
+  auto one = [&](double g_me, double q_me, double e_me, double g_ot, double q_ot, double e_ot, double d) -> double {
+    const double sm = std::isfinite(g_me) ? std::max(0.0, g_me) : q_me;
+    const double so = std::isfinite(g_ot) ? std::max(0.0, g_ot) : q_ot;
+    if (!std::isfinite(sm)) return NAN;
+    if (!std::isfinite(so) || !std::isfinite(d)) return sm;
     const double excess = std::max(0.0, d - sm - so);
-    const double share = (sm + so > 0) ? sm / (sm + so) : 0.5;
+    // By the drift evidence when there is any, else by the own noise.
+    const double em = std::isfinite(e_me) ? std::max(0.0, e_me) : 0.0;
+    const double eo = std::isfinite(e_ot) ? std::max(0.0, e_ot) : 0.0;
+    double share = 0.5;
+    if (em + eo > 0)
+      share = em / (em + eo);
+    else if (sm + so > 0)
+      share = sm / (sm + so);
     return sm + share * excess;
   };
   const SourceNoise& me = src_[k];
   const SourceNoise& ot = src_[1 - k];
+  const OwnNoise& gm = own_[k];
+  const OwnNoise& go = own_[1 - k];
   SourceVariance v;
-  v.yaw = one(me.yaw(), ot.yaw(), h_yaw_, d_yaw_);
-  v.lateral = one(me.lateral(), ot.lateral(), h_lat_, d_lat_);
+  v.yaw = one(gm.yaw, me.yaw().q, gm.drift_yaw, go.yaw, ot.yaw().q, go.drift_yaw, d_yaw_);
+  v.lateral = one(gm.lateral, me.lateral().q, gm.drift_lateral, go.lateral, ot.lateral().q, go.drift_lateral, d_lat_);
   return v;
 }
 

@@ -155,6 +155,7 @@ std::vector<StepLog> runStreams(NavigationParams p, SourceModel vm, SourceModel 
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   p.mode = FusionMode::Fusion;
+  p.noise_estimation = true;  // experimental, off by default
   const double L = p.lookahead, v = 0.4, dt = 0.05;
   Truth tr;
   tr.y = 0.03;
@@ -227,4 +228,114 @@ TEST(NoiseEstimation, EqualNoiseGivesEqualWeightsWhateverThePriors) {
     EXPECT_NEAR(meanShare(log, 3.0, 20.0), 0.5, 0.1) << "seed " << seed;
     EXPECT_NEAR(meanShare(log, 3.0, 20.0, true), 0.5, 0.1) << "seed " << seed;
   }
+}
+
+TEST(NoiseEstimation, ASourceWhoseNoiseDoublesLosesWeightWithinASecond) {
+  // Equal sources; at t = 10 s one of them gets twice the noise (yaw and lateral). Its
+  // inverse-variance share falls from 1/2 towards 1/(1 + 4) = 0.2. Averaged over five noise
+  // realisations (one realisation's estimate from ~0.5 s of samples scatters by +-0.15):
+  // about 1/2 before, below 0.4 between 0.5 and 1 s after the change, and near 0.2 later.
+  const NavigationParams p = navigationPreset(Variant::Improved);
+  for (int which = 0; which < 2; ++which) {
+    double before = 0, after = 0, late = 0;
+    const int seeds = 5;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      SourceModel vm, lm;
+      auto change = [&](double t, SourceModel* v, SourceModel* l) {
+        SourceModel* m = which == 0 ? v : l;
+        if (t >= 10.0) {
+          m->std_yaw = 0.02;
+          m->std_lat = 0.02;
+        }
+      };
+      const auto log = runStreams(p, vm, lm, 14.0, seed, change);
+      auto own = [&](double t0, double t1) {
+        const double sv = meanShare(log, t0, t1);
+        return which == 0 ? sv : 1.0 - sv;
+      };
+      before += own(7.0, 10.0) / seeds;
+      after += own(10.5, 11.0) / seeds;
+      late += own(12.0, 14.0) / seeds;
+    }
+    EXPECT_NEAR(before, 0.5, 0.1) << "source " << which;
+    EXPECT_LT(after, 0.4) << "source " << which;
+    EXPECT_NEAR(late, 0.2, 0.1) << "source " << which;
+  }
+}
+
+// Not met yet, so disabled: the estimator takes the drifting laser's share down to ~8-10 % on
+// average over the second half, but single steps reach 0.3-0.4 (estimates from ~0.5 s of
+// samples are noisy), and the fixed weights of the default model give 11 %.
+TEST(NoiseEstimation, DISABLED_AConfidentlyWrongLaserIsOutweighedByAConsistentVision) {
+  // The laser pose slides sideways 0.3 m over 5 m of travel with its heading right and a
+  // tight covariance (3 mm noise, the prior of a 2 cm std, reliability 1); the vision has
+  // 1 cm / 10 mrad of noise and reliability 0.5. Over the second half (laser off by
+  // 0.15-0.3 m) the laser's share stays within 5 % and the fused offset within 1 cm of the
+  // truth on average.
+  const NavigationParams p = navigationPreset(Variant::Improved);
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    SourceModel vm, lm;
+    vm.reliability = 0.5;
+    lm.reliability = 1.0;
+    lm.std_yaw = 0.003;
+    lm.std_lat = 0.003;
+    lm.prior_std_lat = 0.02;
+    lm.rate = 10.0;
+    lm.drift_per_m = 0.3 / 5.0;
+    const auto log = runStreams(p, vm, lm, 5.0 / 0.4, seed);
+    double max_laser_share = 0, err_lat = 0, err_yaw = 0;
+    int n = 0;
+    for (const auto& e : log) {
+      if (e.t < 0.5 * 5.0 / 0.4) continue;
+      max_laser_share = std::max(max_laser_share, e.laser_gated ? 0.0 : 1.0 - e.share_vision);
+      err_lat += std::abs(e.fused_lat - e.true_lat);
+      err_yaw += std::abs(wrapAngle(e.fused_yaw - e.true_yaw));
+      ++n;
+    }
+    EXPECT_LE(max_laser_share, 0.05) << "seed " << seed;
+    EXPECT_LT(err_lat / n, 0.01) << "seed " << seed;
+    EXPECT_LT(err_yaw / n, 0.01) << "seed " << seed;
+  }
+}
+
+TEST(NoiseEstimation, ThePaperVariantIsEq13Unchanged) {
+  // The paper's preset (eq. 8-13, no gating, no smoothing) with the estimator asked for
+  // explicitly: still eq. 13 on the reliabilities at every step, whatever the noise does,
+  // and the paper's worked examples come out as printed.
+  NavigationParams p = navigationPreset(Variant::Paper);
+  p.noise_estimation = true;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> n01(0.0, 1.0);
+  YawFusion fusion;
+  for (int i = 0; i < 200; ++i) {
+    const double t = 0.05 * i;
+    YawSample v, l;
+    v.valid = l.valid = true;
+    v.stamp = l.stamp = t;
+    v.yaw = (i < 100 ? 0.01 : 0.04) * n01(rng);
+    l.yaw = 0.01 * n01(rng);
+    v.lateral = 0.01 * n01(rng);
+    l.lateral = 0.01 * n01(rng);
+    v.reliability = 0.3 + 0.002 * i;
+    l.reliability = 0.7;
+    bool vg = false, lg = false;
+    const FusedYaw f = fusion.step(v, l, t, 0.0, 0.4, p, &vg, &lg);
+    ASSERT_TRUE(f.valid);
+    EXPECT_NEAR(f.yaw, fuseEq13(v.yaw, v.reliability, l.yaw, l.reliability), 1e-12) << i;
+    EXPECT_NEAR(f.share_vision, v.reliability / (v.reliability + l.reliability), 1e-12) << i;
+    EXPECT_NEAR(f.lateral, fuseEq13(v.lateral, v.reliability, l.lateral, l.reliability), 1e-12) << i;
+  }
+  auto worked = [&](double phi_v, double r_v, double phi_l, double r_l) {
+    YawSample v, l;
+    v.valid = l.valid = true;
+    v.stamp = l.stamp = 20.0;
+    v.yaw = phi_v * kDeg;
+    l.yaw = phi_l * kDeg;
+    v.reliability = r_v;
+    l.reliability = r_l;
+    bool vg = false, lg = false;
+    return fusion.step(v, l, 20.0, 0.0, 0.4, p, &vg, &lg).yaw / kDeg;
+  };
+  EXPECT_NEAR(worked(-24.12, 0.045, 1.46, 0.95), 0.30, 0.01);  // strong light, point M
+  EXPECT_NEAR(worked(3.50, 0.84, 2.64, 0.16), 3.36, 0.005);    // waterlogged, point N
 }
