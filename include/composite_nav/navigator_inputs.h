@@ -23,9 +23,11 @@ Variant variantFromString(const std::string& name);
 const char* variantName(Variant v);
 
 /**
- * The vision stage's preset for a variant. Paper: the extreme-slope edge rule (no pairing)
- * and the eq. 7 yaw (heading error against the navigation line's direction). Improved:
- * edge pairing and the look-ahead yaw. Every other field keeps its value in `base`.
+ * The vision stage's preset for a variant. Paper: the extreme-slope edge rule (no pairing),
+ * the eq. 7 yaw (heading error against the navigation line's direction) and the search of the
+ * whole ROI at full resolution on every frame (decimation 1, track_band_px 0). Improved: edge
+ * pairing and the look-ahead yaw; the speed levers keep their values in `base`. Every other
+ * field keeps its value in `base`.
  */
 VisionParams visionPreset(Variant v, VisionParams base = VisionParams{});
 

@@ -112,6 +112,14 @@ struct VisionResult {
   bool has_left_edge = false, has_right_edge = false;
   FloorLine left_edge_floor, right_edge_floor, nav_floor;
   cv::Rect roi;
+  /// The search ran first in the bands around the last frame's edges (track_band_px > 0 and
+  /// the last frame valid).
+  bool band_search = false;
+  /// The result comes from that band search; false when the whole ROI was searched (no
+  /// track, lever off, or the band search gave no valid result: the fallback).
+  bool tracked = false;
+  /// Chosen edges (0-2) moved onto the full-resolution ROI after a decimated search.
+  int refined_edges = 0;
   VisionTimings timings;
 };
 
@@ -153,8 +161,22 @@ class VisionPipeline {
    * Every pixel quantity of the result (roi, segments, edges, nav lines) is in rectified
    * pixels. Never throws for image content; throws std::invalid_argument for a wrong type
    * or size.
+   *
+   * Speed levers (vision.def, group "speed"; both off in the paper preset):
+   * - decimation d > 1: gamma, Canny and Hough run on the ROI shrunk d times (area mean),
+   *   with Hough's votes, minimum length and gap divided by d, the blur kernel by d; the two
+   *   chosen edges are then refined on the full-resolution grey ROI (refined_edges), and the
+   *   bird's-eye view is sampled from the shrunk gamma-corrected ROI.
+   * - track_band_px > 0: state across frames. After a valid frame, the next one's Hough
+   *   sees only the edge pixels within that distance of the two edges; when that gives no
+   *   valid result, the whole ROI is searched on the same frame (band_search, tracked).
+   *   The track is forgotten on an invalid frame, setParams, setCamera, setHomography and
+   *   resetTracking.
    */
   VisionResult process(const cv::Mat& image);
+
+  /** Forgets the last frame's edges: the next process() searches the whole ROI. */
+  void resetTracking() { have_track_ = false; }
 
   /** Debug overlay: ROI, all Hough segments, chosen edges, nav lines and the numbers.
    *  `image` is the frame given to process(); with distortion it is undistorted here too
@@ -170,8 +192,25 @@ class VisionPipeline {
   // unused when undistort_ is false.
   bool undistort_ = false;
   cv::Mat undist_map1_, undist_map2_;
+  // Hough, edge selection, floor geometry and reliability on one edge map (the search map's
+  // size) of the ROI `roi` (full-resolution grey); fills `out` from the segments on.
+  void analyse(const cv::Mat& edge_map, const cv::Mat& roi, VisionResult* out);
+
   // Scratch buffers reused across frames (no allocation per frame after the first).
-  cv::Mat gray_, rectified_, roi_gamma_, blurred_, edges_, bev_;
+  cv::Mat gray_, rectified_, sat_, small_, roi_gamma_, blurred_, edges_, edges_band_, bev_;
+  std::vector<cv::Vec4i> lines_;
+  std::vector<unsigned char> ref_samples_;
+  std::vector<int> row_centre_;
+  std::vector<double> widths_;
+  // Gamma LUT of the last frame's gamma (rebuilt only when the gamma changes).
+  cv::Mat lut_;
+  double lut_gamma_ = 0;
+  // Bird's-eye view remap tables for the decimated path, valid for bev_map_H_.
+  cv::Mat bev_map1_, bev_map2_;
+  cv::Matx33d bev_map_H_;
+  // The last valid frame's edges (full image px) for the band search.
+  bool have_track_ = false;
+  std::array<cv::Vec4f, 2> track_{};
 };
 
 }  // namespace composite_nav

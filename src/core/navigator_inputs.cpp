@@ -15,6 +15,13 @@ const char* variantName(Variant v) { return v == Variant::Paper ? "paper" : "imp
 VisionParams visionPreset(Variant v, VisionParams p) {
   p.edge_pairing = v != Variant::Paper;
   p.yaw_mode = v == Variant::Paper ? YawMode::Line : YawMode::LookAhead;
+  // The paper searches the whole ROI at full resolution on every frame; the speed levers
+  // (decimated search with full-resolution refinement, band tracking) are the improved
+  // variant's, which keeps its own values from `p`.
+  if (v == Variant::Paper) {
+    p.decimation = 1;
+    p.track_band_px = 0.0;
+  }
   return p;
 }
 

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <limits>
 #include <cmath>
+#include <cstring>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 #include <stdexcept>
@@ -83,6 +84,93 @@ EdgeFit fitEdge(const Seg& chosen, const std::vector<Seg>& candidates, double me
   return fit;
 }
 
+// Puts a coarse edge (found on a decimated map, full image px) onto the full-resolution grey
+// ROI. One point per full-resolution row (per column for lines flatter than 45 deg): the
+// strongest grey-level step across the line within +-window px of the coarse line, to
+// subpixel by a parabola through its neighbours; then an L2 line through the points, fitted
+// again without those beyond 1.5 px. The step is summed over three rows (columns) along
+// the line so that pixel noise does not pick the point. Returns !ok with fewer than 8
+// supported points (an edge washed out by glare): the caller keeps the coarse fit then.
+EdgeFit refineEdge(const cv::Mat& roi, const cv::Point2d& off, const cv::Vec4f& coarse, int window) {
+  EdgeFit fit;
+  const cv::Point2d a(coarse[0] - off.x, coarse[1] - off.y), b(coarse[2] - off.x, coarse[3] - off.y);
+  const bool steep = std::abs(b.y - a.y) >= std::abs(b.x - a.x);
+  // Step axis s (v when steep, else u) and cross axis c; c(s) on the coarse line.
+  double s0 = steep ? a.y : a.x, s1 = steep ? b.y : b.x;
+  const double c0 = steep ? a.x : a.y, c1 = steep ? b.x : b.y;
+  if (std::abs(s1 - s0) < 1.0) return fit;
+  const double slope = (c1 - c0) / (s1 - s0);
+  const double sa = s0;
+  if (s0 > s1) std::swap(s0, s1);
+  const int S = steep ? roi.rows : roi.cols, C = steep ? roi.cols : roi.rows;
+  auto px = [&](int s, int c) -> int { return steep ? roi.ptr<uchar>(s)[c] : roi.ptr<uchar>(c)[s]; };
+  struct Pt {
+    cv::Point2f p;
+    int strength;
+  };
+  std::vector<Pt> pts;
+  int g[64];
+  const int w = std::min(window, 29);
+  for (int s = std::max(1, static_cast<int>(std::ceil(s0))); s <= std::min(S - 2, static_cast<int>(std::floor(s1))); ++s) {
+    const long cc = std::lround(c0 + (s - sa) * slope);
+    const int j0 = static_cast<int>(std::max<long>(2, cc - w)), j1 = static_cast<int>(std::min<long>(C - 3, cc + w));
+    if (j0 > j1) continue;
+    int best = -1, jb = 0;
+    for (int j = j0 - 1; j <= j1 + 1; ++j) {
+      int v = 0;
+      for (int ds = -1; ds <= 1; ++ds) v += px(s + ds, j + 1) - px(s + ds, j - 1);
+      g[j - j0 + 1] = std::abs(v);
+      if (j >= j0 && j <= j1 && g[j - j0 + 1] > best) {
+        best = g[j - j0 + 1];
+        jb = j;
+      }
+    }
+    const double gm = g[jb - j0], g0 = g[jb - j0 + 1], gp = g[jb - j0 + 2];
+    const double den = gm - 2 * g0 + gp;
+    const double sub = den < 0 ? std::clamp(0.5 * (gm - gp) / den, -0.5, 0.5) : 0.0;
+    const double c = jb + sub;
+    pts.push_back({steep ? cv::Point2f(static_cast<float>(c), static_cast<float>(s))
+                         : cv::Point2f(static_cast<float>(s), static_cast<float>(c)),
+                   best});
+  }
+  if (pts.size() < 8) return fit;
+  // Rows without a real step (glare, a gap in the boundary) would pull the fit to noise.
+  std::vector<int> st;
+  st.reserve(pts.size());
+  for (const Pt& p : pts) st.push_back(p.strength);
+  std::nth_element(st.begin(), st.begin() + st.size() / 2, st.end());
+  const int min_strength = std::max(12, st[st.size() / 2] / 4);
+  std::vector<cv::Point2f> kept;
+  kept.reserve(pts.size());
+  for (const Pt& p : pts)
+    if (p.strength >= min_strength) kept.push_back(p.p);
+  if (kept.size() < 8) return fit;
+  cv::Vec4f l;
+  cv::fitLine(kept, l, cv::DIST_L2, 0, 0.01, 0.01);
+  auto dist = [&](const cv::Point2f& p) { return std::abs(l[0] * (p.y - l[3]) - l[1] * (p.x - l[2])); };
+  std::vector<cv::Point2f> in;
+  in.reserve(kept.size());
+  for (const auto& p : kept)
+    if (dist(p) <= 1.5) in.push_back(p);
+  if (in.size() < 8) return fit;
+  if (in.size() < kept.size()) cv::fitLine(in, l, cv::DIST_L2, 0, 0.01, 0.01);
+  if (std::abs(l[1]) < 1e-6) return fit;  // horizontal: cannot be an aisle edge
+  // The residual is taken over every supported point, not only the inliers: it is the
+  // reliability's fit cue, and trimming would cap it at the 1.5 px cut.
+  double vmin = 1e18, vmax = -1e18, ss = 0;
+  for (const auto& p : in) {
+    vmin = std::min<double>(vmin, p.y);
+    vmax = std::max<double>(vmax, p.y);
+  }
+  for (const auto& p : kept) ss += dist(p) * dist(p);
+  auto uAt = [&](double v) { return l[2] + (v - l[3]) * l[0] / l[1]; };
+  fit.ok = true;
+  fit.seg = cv::Vec4f(static_cast<float>(uAt(vmax) + off.x), static_cast<float>(vmax + off.y),
+                      static_cast<float>(uAt(vmin) + off.x), static_cast<float>(vmin + off.y));
+  fit.residual = std::sqrt(ss / kept.size());
+  return fit;
+}
+
 bool floorLineFromImage(const Eigen::Matrix3d& H_floor_from_img, const cv::Vec4f& seg, FloorLine* out) {
   const auto a = pixelToFloor(H_floor_from_img, Eigen::Vector2d(seg[0], seg[1]));
   const auto b = pixelToFloor(H_floor_from_img, Eigen::Vector2d(seg[2], seg[3]));
@@ -157,6 +245,7 @@ VisionPipeline::VisionPipeline(const VisionParams& params, const CameraModel& ca
 void VisionPipeline::setParams(const VisionParams& params) {
   params.validate();
   params_ = params;
+  have_track_ = false;
 }
 
 void VisionPipeline::setCamera(const CameraModel& camera) {
@@ -192,6 +281,7 @@ void VisionPipeline::setHomography(const Eigen::Matrix3d& H) {
   if ((Hn * Eigen::Vector3d(10.0, 0.0, 1.0)).z() < 0) Hn = -Hn;
   H_img_from_floor_ = Hn;
   H_floor_from_img_ = Hn.inverse();
+  have_track_ = false;
 }
 
 VisionResult VisionPipeline::process(const cv::Mat& image) {
@@ -205,65 +295,151 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   const VisionParams& P = params_;
   VisionResult r;
   r.nav_line = P.nav_line;
-
-  // --- ROI and grey ---------------------------------------------------------------
-  auto t0 = Clock::now();
-  // Never assign the caller's image to a member buffer: a later cvtColor into that
-  // buffer would write through into the caller's (possibly freed) memory.
-  if (image.channels() == 3) cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
-  cv::Mat gray = image.channels() == 3 ? gray_ : image;
-  r.timings.preprocess = msSince(t0);
-  if (undistort_) {
-    // Everything downstream works on grey only, so undistorting the grey image gives
-    // the same result as undistorting the colour frame at a third of the cost.
-    // Replicating the border (rather than filling black) keeps the rectified corners
-    // that fall outside the raw frame from drawing artificial edges for Canny.
-    t0 = Clock::now();
-    cv::remap(gray, rectified_, undist_map1_, undist_map2_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-    gray = rectified_;
-    r.timings.undistort = msSince(t0);
-  }
-  t0 = Clock::now();
   const int x0 = static_cast<int>(std::floor(P.roi_left * image.cols));
   const int x1 = static_cast<int>(std::ceil(P.roi_right * image.cols));
   const int y0 = static_cast<int>(std::floor(P.roi_top * image.rows));
   const int y1 = static_cast<int>(std::ceil(P.roi_bottom * image.rows));
   r.roi = cv::Rect(x0, y0, std::max(1, x1 - x0), std::max(1, y1 - y0)) & cv::Rect(0, 0, image.cols, image.rows);
-  const cv::Mat roi = gray(r.roi);
+
+  // --- ROI and grey ---------------------------------------------------------------
+  auto t0 = Clock::now();
+  // Never assign the caller's image to a member buffer: a later cvtColor into that
+  // buffer would write through into the caller's (possibly freed) memory.
+  cv::Mat roi;
+  if (undistort_) {
+    // Everything downstream works on grey only, so undistorting the grey image gives
+    // the same result as undistorting the colour frame at a third of the cost.
+    // Replicating the border (rather than filling black) keeps the rectified corners
+    // that fall outside the raw frame from drawing artificial edges for Canny.
+    cv::Mat gray = image;
+    if (image.channels() == 3) {
+      cv::cvtColor(image, gray_, cv::COLOR_BGR2GRAY);
+      gray = gray_;
+    }
+    r.timings.preprocess = msSince(t0);
+    t0 = Clock::now();
+    cv::remap(gray, rectified_, undist_map1_, undist_map2_, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+    roi = rectified_(r.roi);
+    r.timings.undistort = msSince(t0);
+    t0 = Clock::now();
+  } else if (image.channels() == 3) {
+    // Only the ROI is ever read: converting just its rows is the same per pixel and
+    // skips the sky and ceiling above it.
+    cv::cvtColor(image(r.roi), gray_, cv::COLOR_BGR2GRAY);
+    roi = gray_;
+  } else {
+    roi = image(r.roi);
+  }
   r.roi_mean = cv::mean(roi)[0];
-  {
-    cv::Mat sat;
-    cv::compare(roi, P.saturation_level, sat, cv::CMP_GE);
-    r.saturated_fraction = static_cast<double>(cv::countNonZero(sat)) / roi.total();
+  cv::compare(roi, P.saturation_level, sat_, cv::CMP_GE);
+  r.saturated_fraction = static_cast<double>(cv::countNonZero(sat_)) / roi.total();
+  // Decimated search: the ROI shrunk by the area mean (a blur of its own), on which gamma,
+  // Canny and Hough cost about 1/d^2 of the full-resolution work.
+  const int dec = P.decimation;
+  cv::Mat search = roi;
+  if (dec > 1) {
+    cv::resize(roi, small_, cv::Size(std::max(1, roi.cols / dec), std::max(1, roi.rows / dec)), 0, 0,
+               cv::INTER_AREA);
+    search = small_;
   }
   r.timings.preprocess += msSince(t0);
 
   // --- Adaptive gamma (eq. 3-4) ----------------------------------------------------
   t0 = Clock::now();
   r.gamma = P.gamma_enabled ? adaptiveGamma(r.roi_mean, P.gamma_min, P.gamma_max) : 1.0;
-  if (P.gamma_enabled)
-    cv::LUT(roi, gammaLut(r.gamma), roi_gamma_);
-  else
-    roi.copyTo(roi_gamma_);
+  if (P.gamma_enabled) {
+    if (lut_.empty() || r.gamma != lut_gamma_) {
+      lut_ = gammaLut(r.gamma);
+      lut_gamma_ = r.gamma;
+    }
+    cv::LUT(search, lut_, roi_gamma_);
+  } else {
+    search.copyTo(roi_gamma_);
+  }
   r.timings.gamma = msSince(t0);
 
-  // --- Canny + Hough ---------------------------------------------------------------
+  // --- Canny -----------------------------------------------------------------------
   t0 = Clock::now();
-  if (P.blur_kernel > 1) cv::GaussianBlur(roi_gamma_, blurred_, cv::Size(P.blur_kernel, P.blur_kernel), 0);
-  cv::Canny(P.blur_kernel > 1 ? blurred_ : roi_gamma_, edges_, P.canny_low, P.canny_high);
+  // The blur's scale shrinks with the image (the area mean already smooths over d px).
+  int kernel = P.blur_kernel > 1 ? P.blur_kernel / dec : 0;
+  if (kernel > 1 && kernel % 2 == 0) ++kernel;
+  if (kernel > 1) cv::GaussianBlur(roi_gamma_, blurred_, cv::Size(kernel, kernel), 0);
+  cv::Canny(kernel > 1 ? blurred_ : roi_gamma_, edges_, P.canny_low, P.canny_high);
   r.timings.canny = msSince(t0);
-  t0 = Clock::now();
-  std::vector<cv::Vec4i> lines;
-  cv::HoughLinesP(edges_, lines, P.hough_rho, P.hough_theta_deg * M_PI / 180.0, P.hough_threshold,
-                  P.hough_min_length, P.hough_max_gap);
-  r.timings.hough = msSince(t0);
+
+  // --- Hough, edges, geometry, reliability: first in the bands of the last frame's edges
+  const bool band = P.track_band_px > 0 && have_track_;
+  VisionResult full_start;
+  if (band) full_start = r;
+  if (band) {
+    t0 = Clock::now();
+    // Last frame's edges (full image px) -> search-map px; the band keeps the pixels within
+    // track_band_px (perpendicular, full-resolution px) of either line, extended across the map.
+    const double sx = static_cast<double>(roi.cols) / search.cols, sy = static_cast<double>(roi.rows) / search.rows;
+    edges_band_.create(edges_.size(), CV_8U);
+    edges_band_.setTo(0);
+    for (const cv::Vec4f& e : track_) {
+      const double ua = (e[0] - r.roi.x + 0.5) / sx - 0.5, va = (e[1] - r.roi.y + 0.5) / sy - 0.5;
+      const double ub = (e[2] - r.roi.x + 0.5) / sx - 0.5, vb = (e[3] - r.roi.y + 0.5) / sy - 0.5;
+      const double du = ub - ua, dv = vb - va, len = std::hypot(du, dv);
+      if (std::abs(dv) < 1e-6 * (len + 1.0)) continue;
+      const double half = P.track_band_px / sx * len / std::abs(dv);
+      for (int y = 0; y < edges_.rows; ++y) {
+        const double u = ua + (y - va) * du / dv;
+        const int lo = std::max(0, static_cast<int>(std::floor(u - half)));
+        const int hi = std::min(edges_.cols - 1, static_cast<int>(std::ceil(u + half)));
+        if (lo > hi) continue;
+        std::memcpy(edges_band_.ptr<uchar>(y) + lo, edges_.ptr<uchar>(y) + lo, hi - lo + 1);
+      }
+    }
+    r.band_search = true;
+    r.timings.hough += msSince(t0);
+    analyse(edges_band_, roi, &r);
+    r.tracked = r.valid;
+  }
+  if (!r.valid) {
+    // First frame, lever off, or a miss in the bands (the edges moved further than the band,
+    // or the band held no valid pair): the whole ROI, as if there were no track.
+    if (band) {
+      const VisionTimings spent = r.timings;
+      r = full_start;
+      r.band_search = true;
+      r.timings = spent;
+    }
+    analyse(edges_, roi, &r);
+  }
+  have_track_ = r.valid;
+  if (r.valid) track_ = {r.left_edge, r.right_edge};
+  r.timings.total = msSince(t_start);
+  return r;
+}
+
+void VisionPipeline::analyse(const cv::Mat& edge_map, const cv::Mat& roi, VisionResult* out) {
+  const VisionParams& P = params_;
+  VisionResult& r = *out;
+  const int dec = P.decimation;
+  const int cols = camera_.width;
+  auto t0 = Clock::now();
+  // On the decimated map the votes, lengths and gaps scale down with the pixel count.
+  lines_.clear();
+  cv::HoughLinesP(edge_map, lines_, P.hough_rho, P.hough_theta_deg * M_PI / 180.0,
+                  std::max(1, static_cast<int>(std::lround(static_cast<double>(P.hough_threshold) / dec))),
+                  P.hough_min_length / dec, P.hough_max_gap / dec);
+  r.timings.hough += msSince(t0);
 
   // --- Edge selection: extreme slopes after sanity filters --------------------------
   t0 = Clock::now();
+  // Search-map px -> full image px (the centre of a decimated pixel is the centre of its
+  // d x d block).
+  const double sx = static_cast<double>(roi.cols) / edge_map.cols, sy = static_cast<double>(roi.rows) / edge_map.rows;
+  auto toImage = [&](int u, int v) {
+    return cv::Point2d((u + 0.5) * sx - 0.5 + r.roi.x, (v + 0.5) * sy - 0.5 + r.roi.y);
+  };
   std::vector<Seg> left, right;
-  const double mid = 0.5 * image.cols;
-  for (const auto& l : lines) {
-    cv::Point2d a(l[0] + r.roi.x, l[1] + r.roi.y), b(l[2] + r.roi.x, l[3] + r.roi.y);
+  const double mid = 0.5 * cols;
+  r.segments.clear();
+  for (const auto& l : lines_) {
+    cv::Point2d a = toImage(l[0], l[1]), b = toImage(l[2], l[3]);
     r.segments.emplace_back(static_cast<float>(a.x), static_cast<float>(a.y), static_cast<float>(b.x),
                             static_cast<float>(b.y));
     if (a.y < b.y) std::swap(a, b);  // lo first
@@ -273,9 +449,9 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
     if (s.length < P.hough_min_length || ang < P.min_angle_deg || ang > P.max_angle_deg) continue;
     s.slope = (std::abs(du) < 1e-9) ? -std::numeric_limits<double>::infinity() : dv / du;
     // A left aisle edge rises to the right (upper end right of the lower end): dv/du < 0.
-    if (du > 0 && s.lo.x < mid + P.side_margin * image.cols)
+    if (du > 0 && s.lo.x < mid + P.side_margin * cols)
       left.push_back(s);
-    else if (du < 0 && s.lo.x > mid - P.side_margin * image.cols)
+    else if (du < 0 && s.lo.x > mid - P.side_margin * cols)
       right.push_back(s);
   }
   r.n_lines = static_cast<int>(left.size() + right.size());
@@ -286,20 +462,20 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   std::sort(right.begin(), right.end(), [](const Seg& p, const Seg& q) { return p.slope > q.slope; });
   // Distinct edge hypotheses per side, most extreme first (index 0 = the paper's choice).
   auto hypotheses = [&](const std::vector<Seg>& side) {
-    std::vector<EdgeFit> out;
+    std::vector<EdgeFit> hyp;
     const size_t k_max = P.edge_pairing ? static_cast<size_t>(P.edge_candidates) : 1;
-    for (size_t k = 0; k < side.size() && out.size() < k_max; ++k) {
+    for (size_t k = 0; k < side.size() && hyp.size() < k_max; ++k) {
       bool dup = false;
-      for (const EdgeFit& e : out) {
+      for (const EdgeFit& e : hyp) {
         const cv::Point2d a(e.seg[0], e.seg[1]), b(e.seg[2], e.seg[3]);
         dup = dup || (pointLineDistance(side[k].lo, a, b) <= P.edge_merge_px &&
                       pointLineDistance(side[k].hi, a, b) <= P.edge_merge_px);
       }
       if (dup) continue;
       const EdgeFit f = fitEdge(side[k], side, P.edge_merge_px);
-      if (f.ok) out.push_back(f);
+      if (f.ok) hyp.push_back(f);
     }
-    return out;
+    return hyp;
   };
   const std::vector<EdgeFit> hl = hypotheses(left), hr = hypotheses(right);
   EdgeFit fl = hl.empty() ? EdgeFit{} : hl[0], fr = hr.empty() ? EdgeFit{} : hr[0];
@@ -332,24 +508,39 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
       }
     }
   }
+  if (dec > 1) {
+    // The decimated search located the chosen edges to about d full-resolution px: put each
+    // back on the full-resolution grey ROI (kept as found if the refinement has too little
+    // support, e.g. an edge washed out by glare).
+    const cv::Point2d off(r.roi.x, r.roi.y);
+    for (EdgeFit* f : {&fl, &fr}) {
+      if (!f->ok) continue;
+      const EdgeFit g = refineEdge(roi, off, f->seg, dec + 1);
+      if (g.ok) {
+        *f = g;
+        ++r.refined_edges;
+      }
+    }
+  }
   r.has_left_edge = fl.ok;
   r.has_right_edge = fr.ok;
   r.left_edge = fl.seg;
   r.right_edge = fr.seg;
   if (fl.ok && fr.ok) r.edge_residual = std::sqrt(0.5 * (fl.residual * fl.residual + fr.residual * fr.residual));
-  r.timings.select = msSince(t0);
+  r.timings.select += msSince(t0);
 
-  auto finish = [&](const char* reason) {
-    r.reason = reason;
-    r.timings.total = msSince(t_start);
-    return r;
-  };
+  auto finish = [&](const char* reason) { r.reason = reason; };
   if (!fl.ok && !fr.ok) return finish("no_edges");
   if (!fl.ok) return finish("no_left_edge");
   if (!fr.ok) return finish("no_right_edge");
 
   // --- Floor geometry --------------------------------------------------------------
   t0 = Clock::now();
+  struct Stop {  // the reliability stage's time counts on every return below
+    VisionResult& r;
+    Clock::time_point t0;
+    ~Stop() { r.timings.reliability += msSince(t0); }
+  } stop{r, t0};
   if (!floorLineFromImage(H_floor_from_img_, fl.seg, &r.left_edge_floor) ||
       !floorLineFromImage(H_floor_from_img_, fr.seg, &r.right_edge_floor))
     return finish("edge_above_horizon");
@@ -404,15 +595,43 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   Eigen::Matrix3d T_roi_from_img = Eigen::Matrix3d::Identity();
   T_roi_from_img(0, 2) = -r.roi.x;
   T_roi_from_img(1, 2) = -r.roi.y;
-  const Eigen::Matrix3d H_roi_from_bev = T_roi_from_img * H_img_from_floor_ * T_floor_from_bev;
+  // The gamma-corrected image is the search map's size: full-resolution ROI px -> its px.
+  Eigen::Matrix3d T_search_from_roi = Eigen::Matrix3d::Identity();
+  T_search_from_roi(0, 0) = 1.0 / sx;
+  T_search_from_roi(1, 1) = 1.0 / sy;
+  T_search_from_roi(0, 2) = 0.5 / sx - 0.5;
+  T_search_from_roi(1, 2) = 0.5 / sy - 0.5;
+  const Eigen::Matrix3d H_search_from_bev = T_search_from_roi * T_roi_from_img * H_img_from_floor_ * T_floor_from_bev;
   cv::Matx33d Hm;
   for (int i = 0; i < 3; ++i)
-    for (int j = 0; j < 3; ++j) Hm(i, j) = H_roi_from_bev(i, j);
-  cv::warpPerspective(roi_gamma_, bev_, Hm, cv::Size(bev_cols, bev_rows), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
-                      cv::BORDER_CONSTANT, cv::Scalar(0));
+    for (int j = 0; j < 3; ++j) Hm(i, j) = H_search_from_bev(i, j);
+  if (dec == 1) {
+    cv::warpPerspective(roi_gamma_, bev_, Hm, cv::Size(bev_cols, bev_rows), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                        cv::BORDER_CONSTANT, cv::Scalar(0));
+  } else {
+    // The mapping only changes with the parameters and the homography: build the remap
+    // tables once (what warpPerspective recomputes per pixel on every frame).
+    if (bev_map1_.empty() || Hm != bev_map_H_ || bev_map1_.cols != bev_cols || bev_map1_.rows != bev_rows) {
+      cv::Mat mx(bev_rows, bev_cols, CV_32F), my(bev_rows, bev_cols, CV_32F);
+      for (int y = 0; y < bev_rows; ++y)
+        for (int x = 0; x < bev_cols; ++x) {
+          const double w = Hm(2, 0) * x + Hm(2, 1) * y + Hm(2, 2);
+          const double iw = std::abs(w) > 1e-12 ? 1.0 / w : 0.0;
+          // Behind the camera or at the horizon: far outside, so the constant border fills it.
+          const bool ok = w > 1e-12;
+          mx.at<float>(y, x) = ok ? static_cast<float>((Hm(0, 0) * x + Hm(0, 1) * y + Hm(0, 2)) * iw) : -1e6f;
+          my.at<float>(y, x) = ok ? static_cast<float>((Hm(1, 0) * x + Hm(1, 1) * y + Hm(1, 2)) * iw) : -1e6f;
+        }
+      cv::convertMaps(mx, my, bev_map1_, bev_map2_, CV_16SC2);
+      bev_map_H_ = Hm;
+    }
+    cv::remap(roi_gamma_, bev_, bev_map1_, bev_map2_, cv::INTER_LINEAR, cv::BORDER_CONSTANT, cv::Scalar(0));
+  }
   // Floor reference: median grey between the two navigation lines.
-  std::vector<uchar> ref_samples;
-  std::vector<int> row_centre(bev_rows, -1);
+  std::vector<uchar>& ref_samples = ref_samples_;
+  ref_samples.clear();
+  std::vector<int>& row_centre = row_centre_;
+  row_centre.assign(bev_rows, -1);
   auto inRoi = [&](const Eigen::Vector2d& f) {
     const Eigen::Vector3d q = H_img_from_floor_ * f.homogeneous();
     if (q.z() <= 0) return false;
@@ -434,7 +653,8 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
     const uchar* pr = bev_.ptr<uchar>(row);
     for (int k = std::max(0, c - half); k <= std::min(bev_cols - 1, c + half); k += 2) ref_samples.push_back(pr[k]);
   }
-  std::vector<double> widths;
+  std::vector<double>& widths = widths_;
+  widths.clear();
   if (!ref_samples.empty()) {
     std::nth_element(ref_samples.begin(), ref_samples.begin() + ref_samples.size() / 2, ref_samples.end());
     const double ref = ref_samples[ref_samples.size() / 2];
@@ -482,9 +702,8 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   r.reliability_improved = r_par * r_width * r_fit;
   r.reliability =
       (P.reliability_model == VisionReliabilityModel::Paper) ? r.reliability_paper : r.reliability_improved;
-  r.timings.reliability = msSince(t0);
   r.valid = true;
-  return finish("ok");
+  finish("ok");
 }
 
 cv::Mat VisionPipeline::renderOverlay(const cv::Mat& image_in, const VisionResult& res) const {

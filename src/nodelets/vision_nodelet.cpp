@@ -57,13 +57,16 @@ class VisionNodelet : public nodelet::Nodelet {
         have_H_ = true;
       }
     }
-    // ~variant: the variant's preset (the edge rule and the yaw) for what the user did not set.
+    // ~variant: the variant's preset (the edge rule, the yaw and the speed levers) for what the
+    // user did not set.
     std::string variant = "improved";
     pnh.param<std::string>("variant", variant, variant);
     try {
       const VisionParams preset = visionPreset(variantFromString(variant));
       if (!pnh.hasParam("edge_pairing")) pnh.setParam("edge_pairing", preset.edge_pairing);
       if (!pnh.hasParam("yaw_mode")) pnh.setParam("yaw_mode", static_cast<int>(preset.yaw_mode));
+      if (!pnh.hasParam("decimation")) pnh.setParam("decimation", preset.decimation);
+      if (!pnh.hasParam("track_band_px")) pnh.setParam("track_band_px", preset.track_band_px);
     } catch (const std::exception& e) {
       NODELET_FATAL("vision: ~variant: %s", e.what());
       throw;

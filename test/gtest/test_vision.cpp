@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "composite_nav/navigator_inputs.h"
 #include "composite_nav/synthetic_aisle.h"
 #include "composite_nav/vision.h"
 
@@ -495,5 +496,240 @@ TEST(Vision, ZeroDistortionIsIdenticalToNone) {
       EXPECT_EQ(r.right_edge, r0.right_edge);
       EXPECT_EQ(cv::norm(p->renderOverlay(img, r), p_none.renderOverlay(img, r0), cv::NORM_INF), 0.0);
     }
+  }
+}
+
+// ---- Speed levers (vision.def group "speed"): each against the full-resolution, whole-ROI
+// search on images whose edges are known by construction.
+namespace {
+// The true floor/cage boundary of one side in the image: two floor points of the line
+// y_aisle = +-width/2, moved into base_link, projected by the mounting's homography.
+cv::Vec4d trueEdge(const CameraModel& cam, const SyntheticAisle& a, bool left) {
+  const double c = std::cos(a.robot_yaw), s = std::sin(a.robot_yaw);
+  const double ya = left ? 0.5 * a.width : -0.5 * a.width;
+  const Eigen::Matrix3d H = cam.floorToImage();
+  cv::Vec4d out;
+  for (int k = 0; k < 2; ++k) {
+    const double xa = k == 0 ? 1.0 : 3.0;
+    const Eigen::Vector3d q = H * Eigen::Vector3d(c * xa + s * (ya - a.robot_y), -s * xa + c * (ya - a.robot_y), 1.0);
+    out[2 * k] = q.x() / q.z();
+    out[2 * k + 1] = q.y() / q.z();
+  }
+  return out;
+}
+// u of the (extended) line through a segment at image row v.
+double uAtRow(const cv::Vec4d& l, double v) { return l[0] + (v - l[1]) * (l[2] - l[0]) / (l[3] - l[1]); }
+double uAtRow(const cv::Vec4f& l, double v) { return uAtRow(cv::Vec4d(l[0], l[1], l[2], l[3]), v); }
+// Largest horizontal distance between two edge lines over the rows an aisle edge spans in
+// the default ROI (v 300..470: the lower part, where the edges are well apart).
+double edgeGap(const cv::Vec4f& a, const cv::Vec4d& b) {
+  double g = 0;
+  for (double v : {300.0, 385.0, 470.0}) g = std::max(g, std::abs(uAtRow(a, v) - uAtRow(b, v)));
+  return g;
+}
+double edgeGap(const cv::Vec4f& a, const cv::Vec4f& b) { return edgeGap(a, cv::Vec4d(b[0], b[1], b[2], b[3])); }
+
+VisionParams leversOff() {
+  VisionParams p;
+  p.decimation = 1;
+  p.track_band_px = 0;
+  return p;
+}
+
+std::vector<SyntheticAisle> leverPoses() {
+  std::vector<SyntheticAisle> out;
+  for (double width : {1.0, 1.4})
+    for (double robot_y : {-0.2, 0.15})
+      for (double yaw_deg : {-5.0, 0.0, 4.0}) {
+        SyntheticAisle a;
+        a.width = width;
+        a.robot_y = robot_y;
+        a.robot_yaw = yaw_deg * kDeg;
+        a.seed = static_cast<unsigned>(out.size() + 3);
+        out.push_back(a);
+      }
+  return out;
+}
+}  // namespace
+
+TEST(VisionLevers, DecimatedSearchGivesTheFullResolutionEdges) {
+  // Stated tolerance: decimation 2 with the refinement picks the same two boundaries as the
+  // full-resolution search and lies within 1 px of the true boundary (the full-resolution
+  // search itself is off by up to ~6 px on these frames: blur, Hough's quantisation), so it
+  // is within the full-resolution search's own error + 1 px of that search's edge; the yaw
+  // within 0.2 deg and the lateral offset within 2 cm (the sweep's tolerance) of the
+  // full-resolution search's.
+  CameraModel cam;
+  VisionParams p = leversOff();
+  p.decimation = 2;
+  double gap_fast = 0, gap_full = 0;
+  int n = 0;
+  for (const SyntheticAisle& a : leverPoses()) {
+    const cv::Mat img = renderSyntheticAisle(cam, a);
+    VisionPipeline full(leversOff(), cam), fast(p, cam);
+    const VisionResult rf = full.process(img), rd = fast.process(img);
+    SCOPED_TRACE("width " + std::to_string(a.width) + " y " + std::to_string(a.robot_y) + " yaw " +
+                 std::to_string(a.robot_yaw / kDeg));
+    ASSERT_TRUE(rf.valid) << rf.reason;
+    ASSERT_TRUE(rd.valid) << rd.reason;
+    EXPECT_EQ(rd.refined_edges, 2);
+    EXPECT_EQ(rf.refined_edges, 0);
+    const cv::Vec4d tl = trueEdge(cam, a, true), tr = trueEdge(cam, a, false);
+    EXPECT_LT(edgeGap(rd.left_edge, tl), 1.0);
+    EXPECT_LT(edgeGap(rd.right_edge, tr), 1.0);
+    EXPECT_LT(edgeGap(rd.left_edge, rf.left_edge), edgeGap(rf.left_edge, tl) + 1.0);
+    EXPECT_LT(edgeGap(rd.right_edge, rf.right_edge), edgeGap(rf.right_edge, tr) + 1.0);
+    EXPECT_NEAR(rd.yaw_line / kDeg, rf.yaw_line / kDeg, 0.2);
+    EXPECT_NEAR(rd.yaw / kDeg, rf.yaw / kDeg, 0.2);
+    EXPECT_NEAR(rd.lateral_offset, rf.lateral_offset, 0.02);
+    EXPECT_NEAR(rd.aisle_width, rf.aisle_width, 0.03);
+    gap_fast += edgeGap(rd.left_edge, tl) + edgeGap(rd.right_edge, tr);
+    gap_full += edgeGap(rf.left_edge, tl) + edgeGap(rf.right_edge, tr);
+    n += 2;
+  }
+  // On average the refined edges are no further from the truth than the full-resolution ones.
+  EXPECT_LE(gap_fast / n, gap_full / n);
+}
+
+TEST(VisionLevers, RefinementMovesTheDecimatedEdgesOntoTheBoundary) {
+  // The decimated Hough segments (reported in full-image px) are good to about a decimated
+  // px; the refinement puts the chosen edges on the boundary: within 0.6 px on average, and
+  // closer than the best decimated segment on that side.
+  CameraModel cam;
+  VisionParams p = leversOff();
+  p.decimation = 2;
+  double refined = 0, coarse = 0;
+  int n = 0;
+  for (const SyntheticAisle& a : leverPoses()) {
+    VisionPipeline fast(p, cam);
+    const VisionResult r = fast.process(renderSyntheticAisle(cam, a));
+    ASSERT_TRUE(r.valid) << r.reason;
+    ASSERT_EQ(r.refined_edges, 2);
+    for (bool left : {true, false}) {
+      const cv::Vec4d t = trueEdge(cam, a, left);
+      refined += edgeGap(left ? r.left_edge : r.right_edge, t);
+      // The decimated Hough segment closest to the true edge.
+      double best = 1e9;
+      for (const cv::Vec4f& s : r.segments)
+        if (std::abs(s[3] - s[1]) > 20) best = std::min(best, edgeGap(s, t));
+      coarse += best;
+      ++n;
+    }
+  }
+  EXPECT_LT(refined / n, 0.6);
+  EXPECT_GT(coarse / n, refined / n);
+}
+
+TEST(VisionLevers, BandSearchGivesTheWholeRoiEdges) {
+  // A sequence of small moves (2 cm, 0.5 deg a frame): after the first frame every frame is
+  // found in the bands, with the same edges as a fresh whole-ROI search (within 1 px) and
+  // the same yaw (0.2 deg) and offset (1 cm). Both with and without decimation.
+  CameraModel cam;
+  for (int dec : {1, 2}) {
+    VisionParams p = leversOff();
+    p.decimation = dec;
+    p.track_band_px = 24;
+    VisionParams ref = leversOff();
+    ref.decimation = dec;
+    VisionPipeline band(p, cam);
+    for (int i = 0; i < 8; ++i) {
+      SyntheticAisle a;
+      a.robot_y = -0.1 + 0.02 * i;
+      a.robot_yaw = (-2.0 + 0.5 * i) * kDeg;
+      a.seed = i + 1;
+      const cv::Mat img = renderSyntheticAisle(cam, a);
+      VisionPipeline whole(ref, cam);
+      const VisionResult rb = band.process(img), rw = whole.process(img);
+      SCOPED_TRACE("decimation " + std::to_string(dec) + " frame " + std::to_string(i));
+      ASSERT_TRUE(rb.valid) << rb.reason;
+      ASSERT_TRUE(rw.valid) << rw.reason;
+      EXPECT_EQ(rb.band_search, i > 0);
+      EXPECT_EQ(rb.tracked, i > 0);
+      EXPECT_FALSE(rw.band_search);
+      EXPECT_LT(edgeGap(rb.left_edge, rw.left_edge), 1.0);
+      EXPECT_LT(edgeGap(rb.right_edge, rw.right_edge), 1.0);
+      EXPECT_NEAR(rb.yaw / kDeg, rw.yaw / kDeg, 0.2);
+      EXPECT_NEAR(rb.lateral_offset, rw.lateral_offset, 0.01);
+    }
+  }
+}
+
+TEST(VisionLevers, BandMissFallsBackToTheWholeRoi) {
+  // The robot jumps 40 cm sideways and 12 deg between two frames: both edges leave their
+  // bands (checked below), so the band search finds no valid pair; the same frame is then
+  // searched over the whole ROI and gives the fresh search's answer. Without the fallback
+  // this frame would come out invalid.
+  CameraModel cam;
+  VisionParams p = leversOff();
+  p.track_band_px = 24;
+  for (int dec : {1, 2}) {
+    p.decimation = dec;
+    VisionParams ref = leversOff();
+    ref.decimation = dec;
+    SyntheticAisle a, b;
+    a.robot_y = -0.2;
+    a.robot_yaw = -6.0 * kDeg;
+    b.robot_y = 0.2;
+    b.robot_yaw = 6.0 * kDeg;
+    b.seed = 7;
+    ASSERT_GT(edgeGap(cv::Vec4f(trueEdge(cam, a, true)), trueEdge(cam, b, true)), 4 * p.track_band_px);
+    ASSERT_GT(edgeGap(cv::Vec4f(trueEdge(cam, a, false)), trueEdge(cam, b, false)), 4 * p.track_band_px);
+    VisionPipeline band(p, cam), whole(ref, cam);
+    ASSERT_TRUE(band.process(renderSyntheticAisle(cam, a)).valid);
+    const cv::Mat img = renderSyntheticAisle(cam, b);
+    const VisionResult rb = band.process(img), rw = whole.process(img);
+    ASSERT_TRUE(rw.valid) << rw.reason;
+    EXPECT_TRUE(rb.band_search);
+    EXPECT_FALSE(rb.tracked);
+    ASSERT_TRUE(rb.valid) << rb.reason;
+    EXPECT_LT(edgeGap(rb.left_edge, rw.left_edge), 0.01);
+    EXPECT_LT(edgeGap(rb.right_edge, rw.right_edge), 0.01);
+    EXPECT_NEAR(rb.yaw, rw.yaw, 1e-9);
+    // The next frame is tracked from the fallback's edges.
+    const VisionResult rn = band.process(img);
+    EXPECT_TRUE(rn.tracked);
+  }
+}
+
+TEST(VisionLevers, TrackIsForgottenAfterAnInvalidFrameAndOnReset) {
+  CameraModel cam;
+  VisionParams p;  // the improved default: both levers on
+  ASSERT_GT(p.decimation, 1);
+  ASSERT_GT(p.track_band_px, 0);
+  VisionPipeline pipe(p, cam);
+  SyntheticAisle a, blank;
+  blank.draw_left = blank.draw_right = false;
+  const cv::Mat img = renderSyntheticAisle(cam, a);
+  EXPECT_FALSE(pipe.process(img).band_search);
+  EXPECT_TRUE(pipe.process(img).tracked);
+  const VisionResult rb = pipe.process(renderSyntheticAisle(cam, blank));
+  EXPECT_TRUE(rb.band_search);
+  EXPECT_FALSE(rb.valid);
+  EXPECT_FALSE(pipe.process(img).band_search);  // no track after the invalid frame
+  EXPECT_TRUE(pipe.process(img).band_search);
+  pipe.resetTracking();
+  EXPECT_FALSE(pipe.process(img).band_search);
+  pipe.setParams(p);
+  EXPECT_FALSE(pipe.process(img).band_search);
+}
+
+TEST(VisionLevers, PaperPresetSearchesTheWholeRoiAtFullResolution) {
+  VisionParams base;
+  base.decimation = 2;
+  base.track_band_px = 10;
+  const VisionParams paper = visionPreset(Variant::Paper, base), improved = visionPreset(Variant::Improved, base);
+  EXPECT_EQ(paper.decimation, 1);
+  EXPECT_EQ(paper.track_band_px, 0.0);
+  EXPECT_EQ(improved.decimation, 2);
+  EXPECT_EQ(improved.track_band_px, 10.0);
+  // And a paper pipeline never refines or tracks.
+  CameraModel cam;
+  VisionPipeline pipe(visionPreset(Variant::Paper), cam);
+  const cv::Mat img = renderSyntheticAisle(cam, SyntheticAisle{});
+  for (int i = 0; i < 2; ++i) {
+    const VisionResult r = pipe.process(img);
+    ASSERT_TRUE(r.valid) << r.reason;
+    EXPECT_EQ(r.refined_edges, 0);
+    EXPECT_FALSE(r.band_search);
   }
 }
