@@ -19,6 +19,26 @@ for k in c:
     cm, cp, pm, pp = (float(c[k]["median_ms"]), float(c[k]["p99_ms"]), float(p[k]["median_ms"]), float(p[k]["p99_ms"]))
     print(f"{k:22s} {cm:9.3f}ms {cp:7.3f}ms {pm:8.3f}ms {pp:6.3f}ms {pm / cm if cm > 0 else float('nan'):6.1f}x")
 PY
+# The speed levers against the full-resolution whole-ROI search, same run, same frames:
+# synthetic renders and simulator frames (written once per build dir by sim_frames.py).
+FRAMES="$BUILD/bench_frames"
+if [ ! -f "$FRAMES/.done" ]; then
+  "$ROOT/.venv/bin/python" "$ROOT/test/bench/sim_frames.py" "$FRAMES" --frames 120 >/dev/null
+  touch "$FRAMES/.done"
+fi
+echo "== vision speed levers: levers_on (improved default) vs levers_off (decimation 1, no band) vs paper, $N frames per set =="
+"$BUILD/devel/lib/composite_nav/bench_vision" compare "$N" "$FRAMES/strong_light" "$FRAMES/waterlogged" \
+  >"$ROOT/results/bench_vision_levers.csv"
+/usr/bin/python3 - "$ROOT/results/bench_vision_levers.csv" <<'PY'
+import csv, sys
+rows = list(csv.DictReader(open(sys.argv[1])))
+print(f"{'set':13s} {'config':10s} {'median':>8s} {'p99':>8s} {'off/this':>8s} {'p99 off/this':>12s} {'tracked':>7s} "
+      f"{'yaw RMSE':>9s} {'lat RMSE':>8s} {'R impr.':>7s}")
+for r in rows:
+    print(f"{r['set']:13s} {r['config']:10s} {float(r['median_ms']):6.3f}ms {float(r['p99_ms']):6.3f}ms "
+          f"{float(r['median_ratio']):7.2f}x {float(r['p99_ratio']):11.2f}x {int(r['tracked']):4d}/{int(r['frames'])} "
+          f"{float(r['yaw_rmse_deg']):7.3f}deg {float(r['lateral_rmse_cm']):6.2f}cm {float(r['mean_rel_improved']):7.3f}")
+PY
 for extra in "$ROOT"/scripts/bench_*.sh; do
   [ -x "$extra" ] && "$extra" "$BUILD"
 done

@@ -108,29 +108,55 @@ EdgeFit refineEdge(const cv::Mat& roi, const cv::Point2d& off, const cv::Vec4f& 
     cv::Point2f p;
     int strength;
   };
-  std::vector<Pt> pts;
-  int g[64];
+  // Pass 1: the signed step across the line at every candidate of every row (or column).
   const int w = std::min(window, 29);
+  const int span = 2 * w + 3;
+  struct Row {
+    int s, j0, n;
+  };
+  std::vector<Row> rows;
+  std::vector<int> grad;
+  long pos = 0, neg = 0;
   for (int s = std::max(1, static_cast<int>(std::ceil(s0))); s <= std::min(S - 2, static_cast<int>(std::floor(s1))); ++s) {
     const long cc = std::lround(c0 + (s - sa) * slope);
     const int j0 = static_cast<int>(std::max<long>(2, cc - w)), j1 = static_cast<int>(std::min<long>(C - 3, cc + w));
     if (j0 > j1) continue;
-    int best = -1, jb = 0;
+    rows.push_back({s, j0, j1 - j0 + 3});
+    int bp = 0, bn = 0;
     for (int j = j0 - 1; j <= j1 + 1; ++j) {
       int v = 0;
       for (int ds = -1; ds <= 1; ++ds) v += px(s + ds, j + 1) - px(s + ds, j - 1);
-      g[j - j0 + 1] = std::abs(v);
-      if (j >= j0 && j <= j1 && g[j - j0 + 1] > best) {
-        best = g[j - j0 + 1];
-        jb = j;
+      grad.push_back(v);
+      if (j >= j0 && j <= j1) {
+        bp = std::max(bp, v);
+        bn = std::max(bn, -v);
       }
     }
-    const double gm = g[jb - j0], g0 = g[jb - j0 + 1], gp = g[jb - j0 + 2];
+    grad.resize(rows.size() * span);  // fixed stride per row
+    pos += bp;
+    neg += bn;
+  }
+  // One boundary has one polarity along its whole length (floor brighter or darker than the
+  // cage): the other polarity's maxima are other features (a bar, a glare rim).
+  const int sign = pos >= neg ? 1 : -1;
+  std::vector<Pt> pts;
+  pts.reserve(rows.size());
+  for (size_t k = 0; k < rows.size(); ++k) {
+    const int* g = grad.data() + k * span;  // g[i] is the step at j = j0 - 1 + i
+    const Row& row = rows[k];
+    int best = 0, ib = -1;
+    for (int i = 1; i + 1 < row.n; ++i)
+      if (sign * g[i] > best) {
+        best = sign * g[i];
+        ib = i;
+      }
+    if (ib < 0) continue;
+    const double gm = sign * g[ib - 1], g0 = best, gp = sign * g[ib + 1];
     const double den = gm - 2 * g0 + gp;
     const double sub = den < 0 ? std::clamp(0.5 * (gm - gp) / den, -0.5, 0.5) : 0.0;
-    const double c = jb + sub;
-    pts.push_back({steep ? cv::Point2f(static_cast<float>(c), static_cast<float>(s))
-                         : cv::Point2f(static_cast<float>(s), static_cast<float>(c)),
+    const double c = row.j0 - 1 + ib + sub;
+    pts.push_back({steep ? cv::Point2f(static_cast<float>(c), static_cast<float>(row.s))
+                         : cv::Point2f(static_cast<float>(row.s), static_cast<float>(c)),
                    best});
   }
   if (pts.size() < 8) return fit;

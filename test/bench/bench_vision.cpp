@@ -5,17 +5,19 @@
 // camera with that distortion (so every frame is remapped first) and adds an "undistort"
 // row; the frames stay pinhole renders, which does not change the cost of the remap.
 //
-// Usage: bench_vision compare [frames=300] [sim_dir ...]
+// Usage: bench_vision compare [frames=300] [--only CONFIG] [sim_dir ...]
 // The speed levers against the pipeline without them, in the same run on the same frames:
 // the improved default ("levers_on", what the vision nodelet runs by default), the same
 // with decimation 1 and track_band_px 0 ("levers_off", the full-resolution whole-ROI search)
-// and the paper preset. The frames are processed in order as a sequence (the band search
+// the paper preset, and each lever alone (decimation2, band24). The frames are processed in order as a sequence (the band search
 // carries state), each frame by every configuration in turn (rotating who goes first), so
 // machine load hits them alike. Frame sets: 20 synthetic renders (poses stepping across the
 // aisle, known answer), then each sim_dir written by test/bench/sim_frames.py (simulator
 // frames with the pose they were rendered at). Prints per set and configuration the median
 // and p99 time per frame, the ratio to levers_off, the band search's hit rate, and the
-// accuracy against the known pose (yaw and lateral RMSE) and against levers_off.
+// accuracy against the known pose (yaw and lateral RMSE) and against levers_off. --only runs
+// one configuration and prints nothing (for valgrind --tool=callgrind, whose instruction
+// counts do not depend on the machine's load).
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
 
@@ -106,7 +108,7 @@ double rms(const std::vector<double>& v) {
   return std::sqrt(ss / v.size());
 }
 
-int compare(int n, const std::vector<std::string>& dirs) {
+int compare(int n, const std::vector<std::string>& dirs, const std::string& only) {
   std::vector<FrameSet> sets{syntheticSet()};
   for (const auto& d : dirs) {
     FrameSet s;
@@ -128,13 +130,30 @@ int compare(int n, const std::vector<std::string>& dirs) {
     off.decimation = 1;
     off.track_band_px = 0;
     const VisionParams paper = visionPreset(Variant::Paper, base);
-    const char* names[] = {"levers_on", "levers_off", "paper"};
+    // Each lever alone at its tested value, whatever the defaults are.
+    VisionParams dec = off, band = off;
+    dec.decimation = 2;
+    band.track_band_px = 24;
+    const char* names[] = {"levers_on", "levers_off", "paper", "decimation2", "band24"};
     std::vector<VisionPipeline> pipes{VisionPipeline(on, fs.cam), VisionPipeline(off, fs.cam),
-                                      VisionPipeline(paper, fs.cam)};
+                                      VisionPipeline(paper, fs.cam), VisionPipeline(dec, fs.cam),
+                                      VisionPipeline(band, fs.cam)};
     const int K = static_cast<int>(pipes.size());
+    if (!only.empty()) {
+      // One configuration alone (for an instruction count under callgrind): no ratios.
+      int k = 0;
+      while (k < K && only != names[k]) ++k;
+      if (k == K) {
+        std::fprintf(stderr, "unknown configuration '%s'\n", only.c_str());
+        return 2;
+      }
+      for (int i = 0; i < n; ++i) pipes[k].process(fs.frames[i % fs.frames.size()]);
+      continue;
+    }
     for (int i = 0; i < 10; ++i)
       for (auto& p : pipes) p.process(fs.frames[i % fs.frames.size()]);  // warm-up
     for (auto& p : pipes) p.resetTracking();
+
     std::vector<std::vector<VisionResult>> res(K);
     for (int i = 0; i < n; ++i) {
       const cv::Mat& f = fs.frames[i % fs.frames.size()];
@@ -185,7 +204,13 @@ int main(int argc, char** argv) {
   if (argc > 1 && std::string(argv[1]) == "compare") {
     cv::setNumThreads(1);
     const int n = argc > 2 ? std::stoi(argv[2]) : 300;
-    return compare(n, std::vector<std::string>(argv + std::min(argc, 3), argv + argc));
+    std::vector<std::string> rest(argv + std::min(argc, 3), argv + argc);
+    std::string only;
+    if (rest.size() >= 2 && rest[0] == "--only") {
+      only = rest[1];
+      rest.erase(rest.begin(), rest.begin() + 2);
+    }
+    return compare(n, rest, only);
   }
   const int n = argc > 1 ? std::stoi(argv[1]) : 300;
   cv::setNumThreads(1);

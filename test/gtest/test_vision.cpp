@@ -693,8 +693,7 @@ TEST(VisionLevers, BandMissFallsBackToTheWholeRoi) {
 
 TEST(VisionLevers, TrackIsForgottenAfterAnInvalidFrameAndOnReset) {
   CameraModel cam;
-  VisionParams p;  // the improved default: both levers on
-  ASSERT_GT(p.decimation, 1);
+  VisionParams p;  // the improved default: band search on
   ASSERT_GT(p.track_band_px, 0);
   VisionPipeline pipe(p, cam);
   SyntheticAisle a, blank;
