@@ -7,8 +7,8 @@
 //
 // Usage: bench_vision compare [frames=300] [--only CONFIG] [sim_dir ...]
 // The speed levers against the pipeline without them, in the same run on the same frames:
-// the improved default ("levers_on", what the vision nodelet runs by default), the same
-// with decimation 1 and track_band_px 0 ("levers_off", the full-resolution whole-ROI search)
+// the improved variant with both levers on ("levers_on": decimation 2, track_band_px 24), the
+// same with both off ("levers_off": the full-resolution whole-ROI search, the shipped default)
 // the paper preset, and each lever alone (decimation2, band24). The frames are processed in order as a sequence (the band search
 // carries state), each frame by every configuration in turn (rotating who goes first), so
 // machine load hits them alike. Frame sets: 20 synthetic renders (poses stepping across the
@@ -125,10 +125,13 @@ int compare(int n, const std::vector<std::string>& dirs, const std::string& only
     VisionParams base;
     base.expected_width = fs.expected_width;
     base.nav_line = fs.nav_line;
-    const VisionParams on = visionPreset(Variant::Improved, base);
-    VisionParams off = on;
+    // levers_off is the improved default as shipped (both levers off); levers_on turns both on.
+    VisionParams off = visionPreset(Variant::Improved, base);
     off.decimation = 1;
     off.track_band_px = 0;
+    VisionParams on = off;
+    on.decimation = 2;
+    on.track_band_px = 24;
     const VisionParams paper = visionPreset(Variant::Paper, base);
     // Each lever alone at its tested value, whatever the defaults are.
     VisionParams dec = off, band = off;

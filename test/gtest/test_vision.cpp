@@ -693,8 +693,8 @@ TEST(VisionLevers, BandMissFallsBackToTheWholeRoi) {
 
 TEST(VisionLevers, TrackIsForgottenAfterAnInvalidFrameAndOnReset) {
   CameraModel cam;
-  VisionParams p;  // the improved default: band search on
-  ASSERT_GT(p.track_band_px, 0);
+  VisionParams p;
+  p.track_band_px = 24;
   VisionPipeline pipe(p, cam);
   SyntheticAisle a, blank;
   blank.draw_left = blank.draw_right = false;
