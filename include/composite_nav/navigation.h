@@ -151,9 +151,6 @@ class YawFusion {
 class LimitedCommand {
  public:
   void apply(double v_target, double w_target, double dt, const NavigationParams& p, double* v, double* w);
-  /** The target within max_vel_x / max_vel_theta at once, without the rate limit (a new
-   *  command stream starting from a stop). */
-  void jump(double v_target, double w_target, const NavigationParams& p, double* v, double* w);
   /** Takes (v, w) as the current command (what was last published by other means). */
   void hold(double v, double w) {
     v_ = v;

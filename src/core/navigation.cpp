@@ -232,13 +232,6 @@ void LimitedCommand::apply(double v_target, double w_target, double dt, const Na
   *w = w_;
 }
 
-void LimitedCommand::jump(double v_target, double w_target, const NavigationParams& p, double* v, double* w) {
-  v_ = std::clamp(v_target, -p.max_vel_x, p.max_vel_x);
-  w_ = std::clamp(w_target, -p.max_vel_theta, p.max_vel_theta);
-  *v = v_;
-  *w = w_;
-}
-
 void lineFollowTarget(double yaw, double v_cruise, const NavigationParams& p, double* v, double* w) {
   // Slow down as the heading error grows, so the turn radius stays sensible.
   const double slow = std::max(0.25, 1.0 - std::abs(yaw) / p.turn_in_place_yaw);

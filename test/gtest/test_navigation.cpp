@@ -737,11 +737,14 @@ TEST(Navigation, HeadingErrorAndRemainingAreReported) {
   EXPECT_NEAR(o.heading_error, 0.1, 0.02);  // the fused yaw and lateral imply the true heading
 }
 
-TEST(LimitedCommand, JumpBoundsWithoutRampHoldSetsTheState) {
-  NavigationParams p;  // max_vel_x 0.4, acc_lim_x 0.5
+TEST(LimitedCommand, BoundsAndRampsFromStandstillHoldSetsTheState) {
+  NavigationParams p;  // max_vel_x 0.4, acc_lim_x 0.5, max_vel_theta 1.0, acc_lim_theta 2.0
   LimitedCommand c;
   double v = 0, w = 0;
-  c.jump(5.0, -100.0, p, &v, &w);  // bounded at once, not ramped
+  c.apply(5.0, -100.0, 0.1, p, &v, &w);  // from a stop: at most acc x dt, towards the bound
+  EXPECT_NEAR(v, 0.05, 1e-12);
+  EXPECT_NEAR(w, -0.2, 1e-12);
+  for (int i = 0; i < 20; ++i) c.apply(5.0, -100.0, 0.1, p, &v, &w);
   EXPECT_EQ(v, 0.4);
   EXPECT_EQ(w, -1.0);
   c.hold(0.2, 0.0);
