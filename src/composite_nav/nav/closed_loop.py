@@ -68,6 +68,12 @@ class RunResult:
     # "params": NavigationParams, "route": route spec}, shaped like the nodelets' AisleObservation,
     # LocalizerStatus and FusionState, for composite_nav.nav.replay.
     records: Optional[Dict[str, object]] = None
+    # The navigator's last phase and reason (why it stopped, when it did not finish), and how
+    # the loop ended: "done" (the navigator's word), "stuck" (no motion for stuck_time) or
+    # "timeout" (max_time).
+    last_phase: str = ""
+    last_reason: str = ""
+    ended: str = ""
 
 
 def _variant(variant: str) -> "_core.Variant":
@@ -134,6 +140,8 @@ def _truncated(spec, length: float):
 
 
 def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> RunResult:
+    """One closed-loop run. ``cfg.scenario``: a scenario name or path, or a generated one,
+    ``family:<kind>:<seed>`` (composite_nav.sim.house_gen)."""
     sc = load_scenario(cfg.scenario, overrides=dict(cfg.sim_overrides) or None)
     if cfg.camera_rate:
         sc.camera.rate = cfg.camera_rate
@@ -176,6 +184,8 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     rec = {"observations": {}, "statuses": {}, "steps": [], "params": nav.params, "route": list(sc.route_spec)} \
         if cfg.record else None
     last_vision = last_laser = 0.0
+    ended = "timeout"
+    last_out = None
     while t < max_time and not nav.done:
         s = sim.step(v, w, cfg.sim_dt)
         t = s.t
@@ -202,7 +212,9 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             if math.hypot(s.gt_pose[0] - anchor[1][0], s.gt_pose[1] - anchor[1][1]) > 0.01:
                 anchor = (t, s.gt_pose)
             elif t - anchor[0] > cfg.stuck_time:
+                ended = "stuck"
                 break  # stopped for good (a source that never comes back) or stuck at a row
+            last_out = o
             rows.append((t, *s.gt_pose, o.v, o.w, o.yaw_vision, o.yaw_laser, o.yaw_fused, o.weight_vision,
                          o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
                          float(o.laser_gated), float(o.leg)))
@@ -242,4 +254,9 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     end_len = metrics.line_length(np.array([route[-1].start, route[-1].end], dtype=float))
     m["end_short_m"] = float(end_len - along[last[-1]]) if len(last) else float("nan")
     finished = bool(nav.done) and np.isfinite(m["end_short_m"]) and m["end_short_m"] <= END_TOLERANCE
-    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, finished, bool(nav.done), rec)
+    if nav.done:
+        ended = "done"
+    phase = str(last_out.phase).rsplit(".", 1)[-1] if last_out is not None else ""
+    reason = last_out.reason if last_out is not None else ""
+    return RunResult(cfg, a[:, 0], a[:, 1:4], lat, ang, along, log, m, line, finished, bool(nav.done), rec,
+                     phase, reason, ended)

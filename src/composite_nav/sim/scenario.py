@@ -195,7 +195,13 @@ def scenario_from_dict(d: Dict[str, Any], source: str = "<dict>",
 
 
 def load_scenario(name_or_path: str, overrides: Optional[Dict[str, Any]] = None) -> Scenario:
-    """Load ``config/scenarios/<name>.yaml`` (or a path). ``overrides``: {"glare.intensity": 20.0, ...}."""
+    """Load ``config/scenarios/<name>.yaml`` (or a path). ``overrides``: {"glare.intensity": 20.0, ...}.
+
+    A name ``family:<kind>:<seed>`` is a generated house and scenario (``house_gen``,
+    doc/HOUSE_FAMILY.md) instead of a file."""
+    from . import house_gen
+    if house_gen.parse_name(name_or_path) is not None:
+        return house_gen.load_family_scenario(name_or_path, overrides)
     path = _resolve(name_or_path)
     with open(path) as f:
         d = yaml.safe_load(f) or {}

@@ -1,0 +1,226 @@
+"""Closed-loop benchmark on the generated house family (composite_nav.sim.house_gen,
+doc/HOUSE_FAMILY.md): the modes fusion / vision_only / laser_only in N generated houses x
+the scenario kinds dry, strong_light, wet, dim, mixed.
+
+Per run: RMSE / MAE / MDev of the lateral deviation (Table I's metrics), finished or not,
+collisions, and how the run ended. Per (kind, house): the criterion "fusion within
+max(1.5 mm, 15 %) of that run's better single mode" (the better of the single modes that
+finished; fusion must finish and not collide). Per kind: mean RMSE per mode, and the
+criterion "fusion mean <= better single-mode mean, and every house passes". Writes
+<out>/family_runs.csv, <out>/family_kinds.csv and <out>/family.md.
+
+    python -m composite_nav.nav.family [--houses 4] [--kinds dry,wet] [--jobs 2] [--out results/family]
+    python -m composite_nav.nav.family --quick        # 1 house, kinds dry and wet, 5 m legs (a smoke run)
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import multiprocessing as mp
+import os
+import sys
+import time
+from typing import Dict, List, Optional, Sequence, Tuple
+
+from composite_nav.sim.house_gen import KINDS, scenario_name
+
+MODES = ("fusion", "vision_only", "laser_only")
+SINGLE = ("vision_only", "laser_only")
+ABS_TOL = 0.0015  # m: a fused run may be this much worse than its better single mode ...
+REL_TOL = 0.15    # ... or this fraction of it, whichever is larger
+DEFAULT_HOUSES = 4
+FIRST_HOUSE = 100  # house seeds FIRST_HOUSE .. FIRST_HOUSE + N - 1 (0..99 are free for tuning)
+
+RUN_FIELDS = ["kind", "house", "mode", "variant", "rmse_m", "mae_m", "mdev_m", "ang_rmse_rad", "finished",
+              "route_done", "ended", "end_short_m", "collisions", "samples", "duration_s", "wall_s", "last_phase",
+              "last_reason"]
+
+
+def _one(job):
+    from composite_nav.nav import closed_loop as cl
+    kind, house, mode, variant, length = job
+    t0 = time.time()
+    r = cl.run(cl.RunConfig(scenario_name(kind, house), mode, seed=house, variant=variant, length=length))
+    m = r.metrics
+    row = {"kind": kind, "house": house, "mode": mode, "variant": variant, "rmse_m": m["rmse_m"], "mae_m": m["mae_m"],
+           "mdev_m": m["mdev_m"], "ang_rmse_rad": m["ang_rmse_rad"], "finished": bool(r.finished),
+           "route_done": bool(r.route_done), "ended": r.ended, "end_short_m": m["end_short_m"],
+           "collisions": int(m["collisions"]), "samples": int(m["samples"]), "duration_s": m["duration_s"],
+           "wall_s": time.time() - t0, "last_phase": r.last_phase, "last_reason": r.last_reason}
+    return job, row
+
+
+def _ok(r: Dict) -> bool:
+    """A run that counts: finished, no collision, a finite RMSE."""
+    return bool(r["finished"]) and int(r["collisions"]) == 0 and math.isfinite(float(r["rmse_m"]))
+
+
+def run_verdict(fusion: Optional[Dict], singles: Sequence[Dict]) -> Tuple[bool, float, str]:
+    """(pass, better single RMSE, why) for one house and kind.
+
+    The better single mode is the lower RMSE of the single-mode runs that count (_ok); the
+    fused run passes when it counts and its RMSE <= best + max(ABS_TOL, REL_TOL * best).
+    No single mode counting: the fused run passes when it counts itself.
+    """
+    good = [float(s["rmse_m"]) for s in singles if _ok(s)]
+    best = min(good) if good else float("nan")
+    if fusion is None:
+        return False, best, "no fusion run"
+    if not _ok(fusion):
+        why = "fusion did not finish" if not fusion["finished"] else (
+            "fusion collided" if int(fusion["collisions"]) else "fusion RMSE not finite")
+        return False, best, why
+    if not good:
+        return True, best, "no single mode finished"
+    lim = best + max(ABS_TOL, REL_TOL * best)
+    f = float(fusion["rmse_m"])
+    return f <= lim, best, ("" if f <= lim else "fusion %.4f > %.4f (best single %.4f)" % (f, lim, best))
+
+
+def aggregate(rows: List[Dict]) -> Tuple[List[Dict], List[Dict]]:
+    """(per house-and-kind verdicts, per-kind summary) from the run rows.
+
+    Per kind: for each mode the mean RMSE over its runs and how many finished; the better
+    single-mode mean is the lower of the two single modes' means (a mode with an unfinished
+    run is still averaged: its RMSE covers what it drove, and the count says so); the kind
+    passes when the fusion mean <= that and every house passes run_verdict.
+    """
+    by = {(r["kind"], r["house"], r["mode"]): r for r in rows}
+    houses = sorted({(r["kind"], r["house"]) for r in rows}, key=lambda kh: (KINDS.index(kh[0]) if kh[0] in KINDS
+                                                                            else 99, kh[1]))
+    per = []
+    for kind, house in houses:
+        f = by.get((kind, house, "fusion"))
+        singles = [by[(kind, house, m)] for m in SINGLE if (kind, house, m) in by]
+        ok, best, why = run_verdict(f, singles)
+        per.append({"kind": kind, "house": house, "fusion_rmse_m": float(f["rmse_m"]) if f else float("nan"),
+                    "best_single_rmse_m": best, "pass": ok, "why": why,
+                    "excess": (float(f["rmse_m"]) / best - 1.0) if f and best and math.isfinite(best) else float("nan")})
+    kinds = []
+    for kind in [k for k in KINDS if any(p["kind"] == k for p in per)] + sorted(
+            {p["kind"] for p in per} - set(KINDS)):
+        s = {"kind": kind, "houses": sum(1 for p in per if p["kind"] == kind)}
+        for m in MODES:
+            rs = [r for r in rows if r["kind"] == kind and r["mode"] == m]
+            vals = [float(r["rmse_m"]) for r in rs if math.isfinite(float(r["rmse_m"]))]
+            s[m + "_mean_rmse_m"] = sum(vals) / len(vals) if vals else float("nan")
+            s[m + "_finished"] = sum(1 for r in rs if r["finished"])
+            s[m + "_collisions"] = sum(1 for r in rs if int(r["collisions"]) > 0)
+            s[m + "_runs"] = len(rs)
+        singles = [s[m + "_mean_rmse_m"] for m in SINGLE if math.isfinite(s[m + "_mean_rmse_m"])]
+        s["best_single_mean_rmse_m"] = min(singles) if singles else float("nan")
+        fm = s["fusion_mean_rmse_m"]
+        s["mean_ok"] = bool(math.isfinite(fm) and (not singles or fm <= s["best_single_mean_rmse_m"]))
+        s["houses_passed"] = sum(1 for p in per if p["kind"] == kind and p["pass"])
+        s["pass"] = s["mean_ok"] and s["houses_passed"] == s["houses"]
+        kinds.append(s)
+    return per, kinds
+
+
+def format_report(rows: List[Dict], per: List[Dict], kinds: List[Dict]) -> str:
+    out = ["| kind | houses | fusion mean RMSE m (finished) | vision_only | laser_only | better single | "
+           "fusion mean <= better | houses within max(1.5 mm, 15 %) | criterion |",
+           "|---|---|---|---|---|---|---|---|---|"]
+
+    def cell(s, m):
+        return "%.4f (%d/%d)" % (s[m + "_mean_rmse_m"], s[m + "_finished"], s[m + "_runs"]) + (
+            ", %d collided" % s[m + "_collisions"] if s[m + "_collisions"] else "")
+    for s in kinds:
+        out.append("| %s | %d | %s | %s | %s | %.4f | %s | %d/%d | %s |" % (
+            s["kind"], s["houses"], cell(s, "fusion"), cell(s, "vision_only"), cell(s, "laser_only"),
+            s["best_single_mean_rmse_m"], "yes" if s["mean_ok"] else "NO", s["houses_passed"], s["houses"],
+            "met" if s["pass"] else "NOT met"))
+    out += ["", "Per house (RMSE m; * = did not finish):", "",
+            "| kind | house | fusion | vision_only | laser_only | verdict |", "|---|---|---|---|---|---|"]
+    by = {(r["kind"], r["house"], r["mode"]): r for r in rows}
+    for p in per:
+        cells = []
+        for m in MODES:
+            r = by.get((p["kind"], p["house"], m))
+            cells.append("" if r is None else "%.4f%s" % (float(r["rmse_m"]), "" if r["finished"] else "*"))
+        out.append("| %s | %d | %s | %s |" % (p["kind"], p["house"], " | ".join(cells),
+                                              "pass" if p["pass"] else "FAIL: " + p["why"]))
+    worst = sorted([p for p in per if math.isfinite(p["excess"])], key=lambda p: -p["excess"])[:5]
+    if worst:
+        out += ["", "Worst houses (fusion RMSE / better single - 1): " + ", ".join(
+            "%s:%d %+.0f %%" % (p["kind"], p["house"], 100 * p["excess"]) for p in worst)]
+    stopped = [r for r in rows if not r["finished"]]
+    if stopped:
+        out += ["", "Runs that did not finish:", ""]
+        for r in stopped:
+            out.append("- %s:%d %s: ended %s, %.2f m short, last phase %s: %s" % (
+                r["kind"], r["house"], r["mode"], r["ended"], float(r["end_short_m"]), r["last_phase"],
+                r["last_reason"]))
+    return "\n".join(out)
+
+
+def _write_csv(path: str, rows: List[Dict], fields: List[str]) -> None:
+    with open(path + ".tmp", "w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
+        w.writeheader()
+        for r in rows:
+            w.writerow({k: ("%.6f" % v if isinstance(v, float) else v) for k, v in r.items()})
+    os.replace(path + ".tmp", path)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--houses", type=int, default=DEFAULT_HOUSES, help="number of generated houses")
+    ap.add_argument("--first", type=int, default=FIRST_HOUSE, help="first house seed")
+    ap.add_argument("--kinds", default=",".join(KINDS), help="comma list of kinds")
+    ap.add_argument("--modes", default=",".join(MODES))
+    ap.add_argument("--variant", default="improved", choices=("improved", "paper"))
+    ap.add_argument("--length", type=float, default=None, help="truncate to the first leg, this long (m)")
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", default="results/family")
+    ap.add_argument("--quick", action="store_true", help="1 house, kinds dry and wet, 5 m legs")
+    ap.add_argument("--no-progress", action="store_true")
+    a = ap.parse_args(argv)
+    kinds = [k for k in a.kinds.split(",") if k]
+    modes = [m for m in a.modes.split(",") if m]
+    for k in kinds:
+        if k not in KINDS:
+            ap.error("unknown kind %r (kinds: %s)" % (k, ", ".join(KINDS)))
+    for m in modes:
+        if m not in MODES:
+            ap.error("unknown mode %r" % m)
+    houses, length = a.houses, a.length
+    if a.quick:
+        houses, kinds, length = 1, ["dry", "wet"], 5.0 if a.length is None else a.length
+    jobs = [(k, h, m, a.variant, length) for k in kinds for h in range(a.first, a.first + houses) for m in modes]
+    # the slow (rendering) runs first so the two workers end together
+    jobs.sort(key=lambda j: j[2] == "laser_only")
+    os.makedirs(a.out, exist_ok=True)
+    from tqdm import tqdm
+    t0 = time.time()
+    rows = []
+    ctx = mp.get_context("fork")
+    with ctx.Pool(max(1, a.jobs)) as pool:
+        for job, row in tqdm(pool.imap_unordered(_one, jobs), total=len(jobs), desc="family runs",
+                             disable=a.no_progress):
+            rows.append(row)
+    order = {(k, h, m): i for i, (k, h, m, _, _) in enumerate(
+        sorted(jobs, key=lambda j: (KINDS.index(j[0]), j[1], MODES.index(j[2]))))}
+    rows.sort(key=lambda r: order[(r["kind"], r["house"], r["mode"])])
+    per, summary = aggregate(rows)
+    _write_csv(os.path.join(a.out, "family_runs.csv"), rows, RUN_FIELDS)
+    kfields = ["kind", "houses"] + [m + s for m in MODES for s in ("_mean_rmse_m", "_finished", "_runs",
+                                                                   "_collisions")] + [
+        "best_single_mean_rmse_m", "mean_ok", "houses_passed", "pass"]
+    _write_csv(os.path.join(a.out, "family_kinds.csv"), summary, kfields)
+    _write_csv(os.path.join(a.out, "family_houses.csv"), per,
+               ["kind", "house", "fusion_rmse_m", "best_single_rmse_m", "excess", "pass", "why"])
+    rep = format_report(rows, per, summary)
+    head = "Generated houses %d..%d, kinds %s, modes %s, variant %s%s; %.0f s on %d processes.\n\n" % (
+        a.first, a.first + houses - 1, ",".join(kinds), ",".join(modes), a.variant,
+        ", first leg cut to %.1f m" % length if length else "", time.time() - t0, a.jobs)
+    with open(os.path.join(a.out, "family.md"), "w") as f:
+        f.write(head + rep + "\n")
+    print(head + rep)
+    print("wrote %s/family_runs.csv, family_kinds.csv, family_houses.csv, family.md" % a.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
