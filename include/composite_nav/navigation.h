@@ -249,6 +249,7 @@ class Navigator {
   double dwell_until_ = -1;
   double last_along_ = 0;
   double last_laser_stamp_ = -1;
+  bool progress_measured_ = false;  // this step's progress came from a usable laser pose
   YawFusion fusion_;
   LimitedCommand cmd_;
 };

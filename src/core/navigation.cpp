@@ -259,6 +259,7 @@ YawSample Navigator::laserSample(const LegView& lv, double now, double* along, b
 // stale timeout an old pose would hold the progress back while the robot moves on.
 void Navigator::updateProgress(const YawSample& ls, double laser_along, bool laser_usable, double dt) {
   const bool new_pose = ls.valid && laser_.stamp != last_laser_stamp_;
+  progress_measured_ = ls.valid && (params_.mode == FusionMode::LaserOnly || laser_usable);
   if (new_pose && (params_.mode == FusionMode::LaserOnly || laser_usable))
     last_along_ = laser_along;
   else
@@ -311,18 +312,29 @@ FusionMode Navigator::allowedSources(const LegView& lv, bool approach_seen, bool
 }
 
 // Rule: the control law on the fused yaw. No fused value: ramp down to a stop and say why,
-// except in the aisle-end zone, where the vision ends by design: there the robot drives the
-// rest of the zone straight on odometry at half speed (at most aisle_end_zone metres blind,
-// never on a transit). A fused yaw beyond turn_in_place_yaw turns the robot in place until
-// it is below turn_in_place_exit_yaw (hysteresis: leaving at the entry threshold drove the
-// rest of a corner as an arc and entered the next aisle off its line). Otherwise pure pursuit.
+// except near the aisle's end, where the vision ends by design: in the aisle-end zone the
+// robot drives the rest straight on odometry at half speed (at most aisle_end_zone metres
+// blind, never on a transit). Further back, within vision_end_range, the same holds while
+// the laser still measures the progress: in a wide aisle the far edge leaves the camera's
+// view before the end zone (a 2.2 m aisle: ~3 m before the row end), and a vision-only
+// robot that stopped there never finished its dry aisles; the laser's progress keeps the
+// blind stretch bounded by where the robot really is, not by the commanded speed. A fused
+// yaw beyond turn_in_place_yaw turns the robot in place until it is below
+// turn_in_place_exit_yaw (hysteresis: leaving at the entry threshold drove the rest of a
+// corner as an arc and entered the next aisle off its line). Otherwise pure pursuit.
 NavOutput Navigator::control(const FusedYaw& f, const LegView& lv, double dt, NavOutput out) {
   const NavigationParams& P = params_;
   if (!f.valid) {
     turning_ = false;
-    if (P.end_zone_dead_reckoning && lv.leg->kind == RouteLeg::Kind::Aisle && last_along_ > lv.length - P.aisle_end_zone)
-      return finish(0.5 * P.max_vel_x, 0, dt, NavPhase::Following,
-                    "aisle end: no usable source, odometry to the end (half speed)", out);
+    if (P.end_zone_dead_reckoning && lv.leg->kind == RouteLeg::Kind::Aisle) {
+      const double remaining = lv.length - last_along_;
+      if (remaining < P.aisle_end_zone)
+        return finish(0.5 * P.max_vel_x, 0, dt, NavPhase::Following,
+                      "aisle end: no usable source, odometry to the end (half speed)", out);
+      if (progress_measured_ && remaining < P.vision_end_range)
+        return finish(0.5 * P.max_vel_x, 0, dt, NavPhase::Following,
+                      "aisle end in view: vision lost, straight to the end by the laser's progress (half speed)", out);
+    }
     return finish(0, 0, dt, NavPhase::Stopping, "no usable source: " + f.reason, out);
   }
   turning_ = std::abs(f.yaw) > (turning_ ? P.turn_in_place_exit_yaw : P.turn_in_place_yaw);

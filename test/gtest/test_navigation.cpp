@@ -599,6 +599,65 @@ TEST(Navigation, BothSourcesGoneInTheAisleEndZoneDrivesToTheEndOnOdometry) {
   }
 }
 
+// vision_only in a wide aisle: the far edge leaves the camera's view before the aisle-end
+// zone. A vision lost within vision_end_range of the end, while the laser still measures the
+// progress, is the aisle end coming into view: the robot drives the rest straight at half
+// speed and finishes where the laser says the end is. Lost further back, or with the laser
+// gone as well before the end zone, or with dead reckoning off, it stops.
+TEST(Navigation, VisionLostNearTheEndWithTheLaserMeasuringProgressFinishesTheAisle) {
+  struct Case {
+    double cut_from_end;
+    bool laser;
+    bool dead_reckoning;
+    bool finishes;
+  };
+  NavigationParams base;
+  base.mode = FusionMode::VisionOnly;
+  ASSERT_GT(base.vision_end_range, base.aisle_end_zone + 0.5);
+  const double inside = 0.5 * (base.aisle_end_zone + base.vision_end_range);
+  const Case cases[] = {{inside, true, true, true},
+                        {base.vision_end_range + 0.5, true, true, false},
+                        {inside, false, true, false},
+                        {inside, true, false, false}};
+  for (const Case& c : cases) {
+    NavigationParams p = base;
+    p.end_zone_dead_reckoning = c.dead_reckoning;
+    Navigator nav(p, {aisle(8)});
+    Robot r;
+    r.y = 0.2;
+    const double dt = 0.05;
+    NavOutput o;
+    bool blind = false;
+    double max_blind_v = 0;
+    for (int i = 0; i < 1000 && !nav.done(); ++i) {
+      const double t = i * dt;
+      const bool vision = r.x < 8.0 - c.cut_from_end;
+      blind = blind || !vision;
+      feed(nav, r, t, vision, vision || c.laser);
+      o = nav.step(t, dt);
+      // blind before the end zone (where the laser steers): half speed once the last vision
+      // has gone stale (stale_timeout) and the command has ramped down
+      if (r.x > 8.0 - c.cut_from_end + 0.5 && r.x < 8.0 - p.aisle_end_zone) max_blind_v = std::max(max_blind_v, o.v);
+      r.move(o.v, o.w, dt);
+    }
+    const std::string what = "cut " + std::to_string(c.cut_from_end) + " m from the end, laser " +
+                             (c.laser ? "on" : "off") + ", dead reckoning " + (c.dead_reckoning ? "on" : "off");
+    ASSERT_TRUE(blind) << what;
+    if (c.finishes) {
+      EXPECT_TRUE(nav.done()) << what;
+      EXPECT_NEAR(r.x, 8.0 - p.goal_tolerance, 0.05) << what;
+      EXPECT_NEAR(r.y, 0.2, 0.01) << what;  // straight on
+      EXPECT_GT(max_blind_v, 0.0) << what;
+      EXPECT_LE(max_blind_v, 0.5 * p.max_vel_x + 1e-9) << what;
+    } else {
+      EXPECT_FALSE(nav.done()) << what;
+      EXPECT_EQ(o.phase, NavPhase::Stopping) << what;
+      EXPECT_EQ(o.v, 0.0) << what;
+      EXPECT_LT(r.x, 8.0 - p.goal_tolerance) << what;
+    }
+  }
+}
+
 TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   NavigationParams p;
   RouteLeg a1 = aisle(8);
