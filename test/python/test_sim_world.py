@@ -120,3 +120,24 @@ def test_occupied_band_centred_on_faces():
                     assert centre == pytest.approx(face, abs=1e-9), (face, idx)
                 else:
                     assert abs(centre - face) < res / 2, (face, idx)
+
+
+def test_waterlogged_wide_stages_the_paper_row_in_a_wide_aisle():
+    """Table I's waterlogged row: aisle 1 of its own house, 2.2 m wide, the same water shapes
+    under the right navigation line, and clearance for the paper's laser-only MDev (0.325 m)
+    plus the Jackal's half width between that line and either cage row."""
+    wide, narrow = load_scenario("waterlogged_wide"), load_scenario("waterlogged")
+    leg = wide.route[0]
+    a = wide.world.aisle(leg.aisle)
+    assert a.width == pytest.approx(2.2) and leg.aisle_width == pytest.approx(2.2)
+    assert min(leg.line_y - a.y_min, a.y_max - leg.line_y) >= 0.325 + 0.22
+    nleg = narrow.route[0]
+    na = narrow.world.aisle(nleg.aisle)
+    assert min(nleg.line_y - na.y_min, na.y_max - nleg.line_y) < 0.325 + 0.22  # why it needed one
+    # the water lies where the robot drives, as much of the line as in the narrow aisle
+    def wet_share(sc, leg):
+        xs = np.linspace(leg.start[0], leg.end[0], 400)
+        return np.mean([sc.world.in_water(x, leg.line_y + dy, sc.water.zones) for x in xs for dy in (-0.2, 0.0, 0.2)])
+    ws, ns = wet_share(wide, leg), wet_share(narrow, nleg)
+    assert ws > 0.1 and ws == pytest.approx(ns, abs=0.1)
+    assert wide.robot.wet_yaw_disturbance > narrow.robot.wet_yaw_disturbance > 0

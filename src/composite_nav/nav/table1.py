@@ -22,6 +22,11 @@ import numpy as np
 
 from composite_nav.tools.paper import PAPER_TABLE_I
 MODES = ("fusion", "vision_only", "laser_only")
+# The paper's scenarios and the scenario files that stage them. The waterlogged row is driven
+# in a 2.2 m aisle (config/houses/waterlogged_house.yaml): the paper's laser-only robot
+# drifted up to 0.325 m, more than the default house's 1.3 m aisle leaves a Jackal, and the
+# wet-floor yaw slip that produces that drift is calibrated there (doc/CALIBRATION.md).
+SCENARIO_FILES = {"strong_light": "strong_light", "waterlogged": "waterlogged_wide"}
 RUNS: List[Tuple[str, str, str]] = [(s, m, v) for v in ("improved", "paper") for s in ("strong_light", "waterlogged")
                                     for m in MODES]
 
@@ -30,7 +35,7 @@ def _one(job):
     from composite_nav.nav import closed_loop as cl
     scenario, mode, variant, seed, length = job
     t0 = time.time()
-    r = cl.run(cl.RunConfig(scenario, mode, variant=variant, seed=seed, length=length))
+    r = cl.run(cl.RunConfig(SCENARIO_FILES.get(scenario, scenario), mode, variant=variant, seed=seed, length=length))
     return job, r, time.time() - t0
 
 
