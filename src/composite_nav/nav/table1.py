@@ -22,11 +22,11 @@ import numpy as np
 
 from composite_nav.tools.paper import PAPER_TABLE_I
 MODES = ("fusion", "vision_only", "laser_only")
-# The paper's scenarios and the scenario files that stage them. The waterlogged row is driven
-# in a 2.2 m aisle (config/houses/waterlogged_house.yaml): the paper's laser-only robot
-# drifted up to 0.325 m, more than the default house's 1.3 m aisle leaves a Jackal, and the
-# wet-floor yaw slip that produces that drift is calibrated there (doc/CALIBRATION.md).
-SCENARIO_FILES = {"strong_light": "strong_light", "waterlogged": "waterlogged_wide"}
+# The paper's scenarios and the scenario files that stage them. `--waterlogged
+# waterlogged_wide` drives the waterlogged row in a 2.2 m aisle with the wet-floor yaw slip
+# calibrated on the paper's laser-only row (doc/CALIBRATION.md); not the default, because
+# that slip moves the robot in every mode and the fused run no longer finishes there.
+SCENARIO_FILES = {"strong_light": "strong_light", "waterlogged": "waterlogged"}
 RUNS: List[Tuple[str, str, str]] = [(s, m, v) for v in ("improved", "paper") for s in ("strong_light", "waterlogged")
                                     for m in MODES]
 
@@ -118,7 +118,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--length", type=float, default=None, help="truncate the aisle (m), for quick checks")
     ap.add_argument("--scenarios", default=None, help="comma list: run these scenarios in the three modes instead")
+    ap.add_argument("--waterlogged", default="waterlogged",
+                    help="scenario staging the waterlogged row (waterlogged_wide: 2.2 m aisle, calibrated yaw slip)")
     args = ap.parse_args(argv)
+    SCENARIO_FILES["waterlogged"] = args.waterlogged
     os.makedirs(args.out, exist_ok=True)
     runs = RUNS
     if args.scenarios:
