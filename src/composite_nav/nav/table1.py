@@ -22,6 +22,11 @@ import numpy as np
 
 from composite_nav.tools.paper import PAPER_TABLE_I
 MODES = ("fusion", "vision_only", "laser_only")
+# The paper's scenarios and the scenario files that stage them. `--waterlogged
+# waterlogged_wide` drives the waterlogged row in a 2.2 m aisle with the wet-floor yaw slip
+# calibrated on the paper's laser-only row (doc/CALIBRATION.md); not the default, because
+# that slip moves the robot in every mode and the fused run no longer finishes there.
+SCENARIO_FILES = {"strong_light": "strong_light", "waterlogged": "waterlogged"}
 RUNS: List[Tuple[str, str, str]] = [(s, m, v) for v in ("improved", "paper") for s in ("strong_light", "waterlogged")
                                     for m in MODES]
 
@@ -30,7 +35,7 @@ def _one(job):
     from composite_nav.nav import closed_loop as cl
     scenario, mode, variant, seed, length = job
     t0 = time.time()
-    r = cl.run(cl.RunConfig(scenario, mode, variant=variant, seed=seed, length=length))
+    r = cl.run(cl.RunConfig(SCENARIO_FILES.get(scenario, scenario), mode, variant=variant, seed=seed, length=length))
     return job, r, time.time() - t0
 
 
@@ -113,7 +118,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--length", type=float, default=None, help="truncate the aisle (m), for quick checks")
     ap.add_argument("--scenarios", default=None, help="comma list: run these scenarios in the three modes instead")
+    ap.add_argument("--waterlogged", default="waterlogged",
+                    help="scenario staging the waterlogged row (waterlogged_wide: 2.2 m aisle, calibrated yaw slip)")
     args = ap.parse_args(argv)
+    SCENARIO_FILES["waterlogged"] = args.waterlogged
     os.makedirs(args.out, exist_ok=True)
     runs = RUNS
     if args.scenarios:
