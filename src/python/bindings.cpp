@@ -106,7 +106,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("hough", &VisionTimings::hough)
       .def_readonly("select", &VisionTimings::select)
       .def_readonly("reliability", &VisionTimings::reliability)
-      .def_readonly("total", &VisionTimings::total);
+      .def_readonly("total", &VisionTimings::total)
+      .def_readonly("undistort", &VisionTimings::undistort);
 
   // Writable, so that a replay can rebuild a result from a recorded AisleObservation.
   py::class_<VisionResult>(m, "VisionResult")

@@ -53,12 +53,11 @@ import argparse
 import glob
 import math
 import os
-import signal
-import socket
-import subprocess
 import sys
 import threading
 import time
+
+from private_master import PrivateMaster
 
 AMCL_PARAMS = {
     # (amcl default in parentheses where it differs)
@@ -86,14 +85,6 @@ AMCL_PARAMS = {
     "gui_publish_rate": -1.0,
     "first_map_only": True,
 }
-
-
-def free_port():
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    p = s.getsockname()[1]
-    s.close()
-    return p
 
 
 def proc_cpu_ns(pid):
@@ -203,46 +194,12 @@ def main():
         name, _, path = spec.partition("=")
         configs.append((name, read_yaml(path)))
 
-    port = free_port()
-    os.environ["ROS_MASTER_URI"] = "http://127.0.0.1:%d" % port
-    os.environ["ROS_IP"] = "127.0.0.1"
-    os.environ.setdefault("ROS_HOME", os.path.join(a.build, "ros_home"))
-    logdir = os.path.join(os.environ["ROS_HOME"], "bench_amcl")
-    os.makedirs(logdir, exist_ok=True)
-    started = []
-
-    def spawn(args, log):
-        f = open(os.path.join(logdir, log), "w")
-        p = subprocess.Popen(args, stdout=f, stderr=subprocess.STDOUT, start_new_session=True)
-        started.append(p)
-        return p
-
-    def stop(p):
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGINT)
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
-
-    core = spawn(["roscore", "-p", str(port)], "roscore.log")
-    try:
-        return run(a, configs, spawn, stop)
-    finally:
-        for p in reversed(started):
-            stop(p)
-        stop(core)
+    ros_home = os.environ.get("ROS_HOME", os.path.join(a.build, "ros_home"))
+    with PrivateMaster(a.build, os.path.join(ros_home, "bench_amcl")) as ros:
+        return run(a, configs, ros.spawn, ros.stop)
 
 
 def run(a, configs, spawn, stop):
-    import rosgraph
-    for _ in range(200):
-        try:
-            rosgraph.Master("/bench").getPid()
-            break
-        except Exception:
-            time.sleep(0.1)
     import rospy
     from geometry_msgs.msg import PoseWithCovarianceStamped
     from rosgraph_msgs.msg import Clock

@@ -55,20 +55,12 @@ import bisect
 import math
 import os
 import re
-import signal
-import socket
 import subprocess
 import sys
 import threading
 import time
 
-
-def free_port():
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    p = s.getsockname()[1]
-    s.close()
-    return p
+from private_master import PrivateMaster
 
 
 def cpu_seconds(pid):
@@ -98,44 +90,12 @@ def main():
                     help="leave the nodelets' latency debug loggers off (no mgr_*/harness_* columns)")
     a = ap.parse_args()
 
-    port = free_port()
-    os.environ["ROS_MASTER_URI"] = "http://127.0.0.1:%d" % port
-    os.environ["ROS_IP"] = "127.0.0.1"
-    os.environ.setdefault("ROS_HOME", os.path.join(a.build, "ros_home"))
-    started = []
-
-    def spawn(args, stdout=subprocess.DEVNULL, env=None):
-        p = subprocess.Popen(args, stdout=stdout, stderr=subprocess.DEVNULL, start_new_session=True, env=env)
-        started.append(p)
-        return p
-
-    def stop(p):
-        if p.poll() is None:
-            os.killpg(p.pid, signal.SIGINT)
-            try:
-                p.wait(10)
-            except subprocess.TimeoutExpired:
-                os.killpg(p.pid, signal.SIGKILL)
-                p.wait()
-
-    core = spawn(["roscore", "-p", str(port)])
-    try:
-        return run(a, spawn, stop, started)
-    finally:
-        for p in reversed(started):
-            stop(p)
-        stop(core)
+    with PrivateMaster(a.build) as ros:
+        return run(a, ros.spawn, ros.stop, ros.started)
 
 
 def run(a, spawn, stop, started):
     import numpy as np
-    import rosgraph
-    for _ in range(100):
-        try:
-            rosgraph.Master("/bench").getPid()
-            break
-        except Exception:
-            time.sleep(0.1)
     import rospy
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry

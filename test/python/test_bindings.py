@@ -48,6 +48,18 @@ def test_mono_and_bgr_agree():
     assert r1.yaw == pytest.approx(r3.yaw, abs=1e-3)
 
 
+def test_timings_include_undistortion_only_for_a_distorted_lens():
+    img = _core.render_synthetic_aisle(_core.CameraModel(), _core.SyntheticAisle())
+    plain = _core.VisionPipeline(_core.VisionParams(), _core.CameraModel()).process(img)
+    assert plain.timings.undistort == 0.0 and plain.timings.total > 0.0
+    cam = _core.CameraModel()
+    cam.distortion_model = "plumb_bob"
+    cam.D = [-0.1, 0.01, 0.0, 0.0, 0.0]
+    assert cam.has_distortion()
+    r = _core.VisionPipeline(_core.VisionParams(), cam).process(img)
+    assert r.timings.undistort > 0.0
+
+
 def test_invalid_results_and_errors():
     cam = _core.CameraModel()
     pipe = _core.VisionPipeline(_core.VisionParams(), cam)
