@@ -20,7 +20,7 @@ from composite_nav.cfg import FusionConfig, LocalizerConfig, VisionConfig  # noq
 # table -> (generated config, bound struct, .cfg file, parameters the .cfg declares by hand for
 # the nodelet; they are not struct fields and doc/PARAMETERS.md lists them apart)
 COMPONENTS = {
-    "navigation.def": (FusionConfig, "NavigationParams", "Fusion.cfg", {"wrapper_mode", "control_rate", "step_on_input"}),
+    "navigation.def": (FusionConfig, "NavigationParams", "Fusion.cfg", {"wrapper_mode", "control_rate", "step_on_input", "max_odom_rate"}),
     "vision.def": (VisionConfig, "VisionParams", "Vision.cfg",
                    {"cam_x", "cam_y", "cam_z", "cam_pitch", "cam_roll", "use_mounting"}),
     "localizer.def": (LocalizerConfig, "LocalizerParams", "Localizer.cfg", set()),
