@@ -43,6 +43,10 @@ struct NavigationParams {
   void validate() const;
 };
 
+/** Whether the fusion weighs the sources by their online noise estimates: noise_estimation
+ *  with precision_weighting, never with the paper's reliability model. */
+bool noiseEstimationActive(const NavigationParams& p);
+
 /** Latest vision observation, both navigation lines. */
 struct VisionInput {
   bool valid = false;

@@ -311,13 +311,7 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
     const size_t M = m_particles.size();
     // prepareFastDrawSample (adaptive case), default evaluator = the log weight.
     constexpr size_t kBins = 20;
-    std::vector<double> pdf(M);
-    double max_lw = -std::numeric_limits<double>::infinity();
-    for (const auto& p : m_particles) max_lw = std::max(max_lw, p.log_w);
-    double sum = 0.0;
-    for (size_t i = 0; i < M; ++i) sum += pdf[i] = std::exp(m_particles[i].log_w - max_lw);
-    if (!(sum > 0.0) || !std::isfinite(sum)) throw std::runtime_error("particle weights sum to zero or non-finite");
-    for (auto& v : pdf) v /= sum;
+    const std::vector<double> pdf = normalisedWeights();
     std::array<double, kBins + 1> thr{};
     std::array<size_t, kBins> thr_idx{};
     for (size_t j = 0; j < kBins; ++j) thr[j] = static_cast<double>(j) / static_cast<double>(kBins);
@@ -361,15 +355,10 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
         Nx = static_cast<size_t>(mrpt::round(epsilon_1 * mrpt::math::chi2inv(delta_1, bins.size() - 1)));
     } while (out.size() < std::max(Nx, min_n) && out.size() < max_n);
     if (low_variance) {
-      const size_t n = out.size();
-      const double inv_n = 1.0 / static_cast<double>(n);
-      double target = rng.uniform(0.0, inv_n);
-      double cdf = pdf[0];
-      size_t i = 0;
-      for (size_t k = 0; k < n; ++k, target += inv_n) {
-        while (target > cdf && i + 1 < M) cdf += pdf[++i];
-        out[k] = mrpt::math::TPose2D((mrpt::poses::CPose3D(mrpt::math::TPose3D(m_particles[i].d)) + incrs[k]).asTPose());
-      }
+      const std::vector<size_t> parents = systematicParents(pdf, out.size(), rng);
+      for (size_t j = 0; j < out.size(); ++j)
+        out[j] = mrpt::math::TPose2D(
+            (mrpt::poses::CPose3D(mrpt::math::TPose3D(m_particles[parents[j]].d)) + incrs[j]).asTPose());
     }
     m_particles.resize(out.size());
     for (size_t i = 0; i < out.size(); ++i) {
@@ -378,25 +367,37 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
     }
   }
 
-  // Systematic resampling of the fixed-size set (see predictKld): one uniform, M evenly spaced
-  // pointers into the weights' CDF; the copies get equal weights.
-  void resampleSystematic(RandomSource& rng) {
+  // The particles' weights exp(log_w - max log_w), normalised to sum 1; throws when they sum
+  // to zero or to a non-finite value.
+  std::vector<double> normalisedWeights() const {
     const size_t M = m_particles.size();
     double max_lw = -std::numeric_limits<double>::infinity();
     for (const auto& p : m_particles) max_lw = std::max(max_lw, p.log_w);
-    std::vector<double> w(M);
+    std::vector<double> pdf(M);
     double sum = 0.0;
-    for (size_t i = 0; i < M; ++i) sum += w[i] = std::exp(m_particles[i].log_w - max_lw);
+    for (size_t i = 0; i < M; ++i) sum += pdf[i] = std::exp(m_particles[i].log_w - max_lw);
     if (!(sum > 0.0) || !std::isfinite(sum)) throw std::runtime_error("particle weights sum to zero or non-finite");
-    const double inv_m = 1.0 / static_cast<double>(M);
-    double target = rng.uniform(0.0, inv_m);
-    double cdf = w[0] / sum;
-    std::vector<size_t> idx(M);
-    for (size_t k = 0, i = 0; k < M; ++k, target += inv_m) {
-      while (target > cdf && i + 1 < M) cdf += w[++i] / sum;
+    for (auto& v : pdf) v /= sum;
+    return pdf;
+  }
+
+  // Systematic (low-variance) selection: n evenly spaced pointers, the first uniform in
+  // [0, 1/n), into the CDF of `pdf`; returns the index each pointer lands on.
+  static std::vector<size_t> systematicParents(const std::vector<double>& pdf, size_t n, RandomSource& rng) {
+    const double inv_n = 1.0 / static_cast<double>(n);
+    double target = rng.uniform(0.0, inv_n);
+    double cdf = pdf[0];
+    std::vector<size_t> idx(n);
+    for (size_t k = 0, i = 0; k < n; ++k, target += inv_n) {
+      while (target > cdf && i + 1 < pdf.size()) cdf += pdf[++i];
       idx[k] = i;
     }
-    performSubstitution(idx);
+    return idx;
+  }
+
+  // Systematic resampling of the fixed-size set (see predictKld); the copies get equal weights.
+  void resampleSystematic(RandomSource& rng) {
+    performSubstitution(systematicParents(normalisedWeights(), m_particles.size(), rng));
     for (auto& p : m_particles) p.log_w = 0.0;
   }
 

@@ -25,6 +25,10 @@ constexpr double kMinStdYaw = 1e-3;      // rad, floor of the estimated noise (Y
 constexpr double kMinStdLateral = 1e-3;  // m
 }  // namespace
 
+bool noiseEstimationActive(const NavigationParams& p) {
+  return p.noise_estimation && p.precision_weighting && p.reliability_model != VisionReliabilityModel::Paper;
+}
+
 void NavigationParams::validate() const {
   // Each field within its table range (navigation.def), then the relations between fields.
   params::checkRanges(*this, "NavigationParams");
@@ -90,8 +94,7 @@ FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, 
   YawSample v = vision_in, l = laser_in;
   *vision_gated = *laser_gated = false;
   const double dt = have_state_ ? std::max(0.0, now - last_t_) : 0.0;
-  const bool adaptive =
-      p.noise_estimation && p.precision_weighting && p.reliability_model != VisionReliabilityModel::Paper;
+  const bool adaptive = noiseEstimationActive(p);
   // The prediction of the look-ahead yaw y = psi + atan(d / L): the robot's rotation, and
   // (with the noise estimation, whose gates are tight enough to see it) the change of the
   // look-ahead angle as the robot moves sideways, dy/dt = w + v sin(psi) / (L (1 + (d/L)^2)).
@@ -323,7 +326,7 @@ YawSample Navigator::laserSample(const LegView& lv, double now, double* along, b
 void Navigator::updateProgress(const YawSample& ls, double laser_along, bool laser_usable, double dt) {
   const bool new_pose = ls.valid && laser_.stamp != last_laser_stamp_;
   progress_measured_ = ls.valid && (params_.mode == FusionMode::LaserOnly || laser_usable);
-  if (new_pose && (params_.mode == FusionMode::LaserOnly || laser_usable))
+  if (new_pose && progress_measured_)
     last_along_ = laser_along;
   else
     last_along_ += cmd_.v() * dt;
@@ -475,7 +478,7 @@ NavOutput Navigator::step(double now, double dt) {
   out.weight_laser = f.weight_laser;
   out.share_vision = f.share_vision;
   out.share_vision_lateral = f.share_vision_lateral;
-  if (P.noise_estimation && P.precision_weighting && P.reliability_model != VisionReliabilityModel::Paper) {
+  if (noiseEstimationActive(P)) {
     const SourceVariance sv = fusion_.noise().vision(), sl = fusion_.noise().laser();
     out.std_vision_yaw = std::sqrt(sv.yaw);
     out.std_vision_lateral = std::sqrt(sv.lateral);

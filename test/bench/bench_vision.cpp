@@ -51,16 +51,23 @@ struct FrameSet {
   std::vector<double> lateral, yaw_line;  // the pose each frame was rendered at
 };
 
+// The i-th of the 20 synthetic bench poses (offsets, yaws, every fifth frame with glare), so
+// the numbers are not one lucky image.
+SyntheticAisle benchAisle(int i) {
+  SyntheticAisle a;
+  a.robot_y = -0.2 + 0.02 * i;
+  a.robot_yaw = (-5.0 + 0.5 * i) * M_PI / 180.0;
+  a.glare = (i % 5 == 0) ? 0.8 : 0.0;
+  a.seed = i + 1;
+  return a;
+}
+
 FrameSet syntheticSet() {
   FrameSet s;
   s.name = "synthetic";
   const VisionParams p;
   for (int i = 0; i < 20; ++i) {
-    SyntheticAisle a;
-    a.robot_y = -0.2 + 0.02 * i;
-    a.robot_yaw = (-5.0 + 0.5 * i) * M_PI / 180.0;
-    a.glare = (i % 5 == 0) ? 0.8 : 0.0;
-    a.seed = i + 1;
+    const SyntheticAisle a = benchAisle(i);
     s.frames.push_back(renderSyntheticAisle(s.cam, a));
     const double line_y = 0.5 * a.width - p.nav_fraction * a.width;  // left navigation line
     s.lateral.push_back(a.robot_y - line_y);
@@ -233,16 +240,9 @@ int main(int argc, char** argv) {
   }
   const bool distorted = lens.hasDistortion();
   VisionPipeline pipe(VisionParams{}, lens);
-  // 20 distinct frames (poses, glare) cycled, so the numbers are not one lucky image.
+  // The 20 bench poses cycled.
   std::vector<cv::Mat> frames;
-  for (int i = 0; i < 20; ++i) {
-    SyntheticAisle a;
-    a.robot_y = -0.2 + 0.02 * i;
-    a.robot_yaw = (-5.0 + 0.5 * i) * M_PI / 180.0;
-    a.glare = (i % 5 == 0) ? 0.8 : 0.0;
-    a.seed = i + 1;
-    frames.push_back(renderSyntheticAisle(cam, a));
-  }
+  for (int i = 0; i < 20; ++i) frames.push_back(renderSyntheticAisle(cam, benchAisle(i)));
   for (int i = 0; i < 20; ++i) pipe.process(frames[i % frames.size()]);  // warm-up
   std::vector<double> und, pre, gam, can, hou, sel, rel, tot;
   for (int i = 0; i < n; ++i) {
