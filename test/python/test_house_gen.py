@@ -117,14 +117,8 @@ def _aisle_of(world, y):
 
 
 def _clear_of_rows(world, x, y, r):
-    if x < r or y < r or x > world.length - r or y > world.width - r:
-        return False
-    for row in world.rows:
-        dx = max(row.x_min - x, 0.0, x - row.x_max)
-        dy = max(row.y_min - y, 0.0, y - row.y_max)
-        if dx * dx + dy * dy < r * r:
-            return False
-    return True
+    """The simulator's own collision rule (World.circle_blocked), so a route it would crash on fails."""
+    return not world.circle_blocked(x, y, r)
 
 
 def _route_points(sc, step=0.05):

@@ -133,16 +133,7 @@ class Simulator:
         r = self.scenario.robot.footprint_radius
         if r <= 0:
             return False
-        x, y = float(pose[0]), float(pose[1])
-        w = self.world
-        if x < r or y < r or x > w.length - r or y > w.width - r:
-            return True
-        for row in w.rows:
-            dx = max(row.x_min - x, 0.0, x - row.x_max)
-            dy = max(row.y_min - y, 0.0, y - row.y_max)
-            if dx * dx + dy * dy < r * r:
-                return True
-        return False
+        return self.world.circle_blocked(float(pose[0]), float(pose[1]), r)
 
     def _snapshot(self) -> SimStep:
         return SimStep(self.t, self.robot.pose, self.odometry.pose, self.odometry.twist,

@@ -177,6 +177,17 @@ class World:
                 return True
         return False
 
+    def circle_blocked(self, x: float, y: float, r: float) -> bool:
+        """Does a circle of radius r (m) at (x, y) overlap a cage row or leave the house?"""
+        if x < r or y < r or x > self.length - r or y > self.width - r:
+            return True
+        for row in self.rows:
+            dx = max(row.x_min - x, 0.0, x - row.x_max)
+            dy = max(row.y_min - y, 0.0, y - row.y_max)
+            if dx * dx + dy * dy < r * r:
+                return True
+        return False
+
 
 def select_water_zones(world: World, zones: Optional[Sequence[str]]) -> List[WaterZone]:
     if zones is None or len(zones) == 0:
