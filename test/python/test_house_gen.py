@@ -304,6 +304,16 @@ def test_verdict_by_construction():
     assert not k["mean_ok"] and not k["pass"] and k["houses_passed"] == 1
 
 
+def test_worst_houses_by_construction():
+    from composite_nav.nav.family import worst_houses
+    per = [{"kind": "dry", "house": 1, "pass": True, "excess": 0.10},
+           {"kind": "dry", "house": 2, "pass": False, "excess": 0.20},
+           {"kind": "wet", "house": 1, "pass": False, "excess": float("nan")},  # fusion did not finish
+           {"kind": "wet", "house": 2, "pass": True, "excess": 0.50}]
+    assert [(p["kind"], p["house"]) for p in worst_houses(per, 3)] == [("wet", 1), ("dry", 2), ("wet", 2)]
+    assert worst_houses(per, 0) == []
+
+
 def test_quick_benchmark_writes_its_tables(tmp_path):
     """`python -m composite_nav.nav.family --quick`: one house, dry and wet, three modes."""
     import csv
@@ -321,3 +331,11 @@ def test_quick_benchmark_writes_its_tables(tmp_path):
             vals = [float(r["rmse_m"]) for r in runs if r["kind"] == k["kind"] and r["mode"] == m]
             assert float(k[m + "_mean_rmse_m"]) == pytest.approx(np.mean(vals), abs=1e-6)
     assert "criterion" in (tmp_path / "family.md").read_text()
+    # two (kind, house) pairs, three pictures asked: both get a plot and a camera frame
+    import cv2
+    for kind in ("dry", "wet"):
+        plot = cv2.imread(str(tmp_path / ("worst_%s_%d.png" % (kind, family.FIRST_HOUSE))))
+        frame = cv2.imread(str(tmp_path / ("worst_%s_%d_frame.png" % (kind, family.FIRST_HOUSE))))
+        assert plot is not None and plot.shape[0] > 300
+        assert frame is not None and frame.shape[:2] == (480, 640) and frame.std() > 5
+    assert "worst_dry_%d.png" % family.FIRST_HOUSE in (tmp_path / "family.md").read_text()

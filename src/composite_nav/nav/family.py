@@ -48,6 +48,11 @@ def _one(job):
            "route_done": bool(r.route_done), "ended": r.ended, "end_short_m": m["end_short_m"],
            "collisions": int(m["collisions"]), "samples": int(m["samples"]), "duration_s": m["duration_s"],
            "wall_s": time.time() - t0, "last_phase": r.last_phase, "last_reason": r.last_reason}
+    # The trace for the pictures of the worst houses (a few hundred control ticks, float32).
+    import numpy as np
+    row["trace"] = {"xy": r.gt[:, :2].astype(np.float32), "yaw": r.gt[:, 2].astype(np.float32),
+                    "along": r.along.astype(np.float32), "lateral": r.lateral.astype(np.float32),
+                    "line": np.asarray(r.line, dtype=np.float32)}
     return job, row
 
 
@@ -155,6 +160,91 @@ def format_report(rows: List[Dict], per: List[Dict], kinds: List[Dict]) -> str:
     return "\n".join(out)
 
 
+def worst_houses(per: List[Dict], k: int) -> List[Dict]:
+    """The k (kind, house) verdicts with the largest fused excess over the better single
+    mode, failures first (a fused run that did not finish counts as worst)."""
+    def key(p):
+        e = p["excess"]
+        return (bool(p["pass"]), -(e if math.isfinite(e) else math.inf))
+    return sorted(per, key=key)[:max(0, k)]
+
+
+def pictures(rows: List[Dict], per: List[Dict], k: int, out_dir: str) -> List[str]:
+    """For the k worst houses (worst_houses): <out>/worst_<kind>_<house>.png, the three modes'
+    trajectories (ground truth) and lateral deviations along the aisle, and
+    <out>/worst_<kind>_<house>_frame.png, the camera frame at the fused run's largest
+    deviation (rendered at that ground-truth pose after 1 s of auto-exposure settling), with
+    what the vision made of it. Runs without a trace are skipped. Returns the paths written."""
+    import cv2
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    from composite_nav import _core
+    from composite_nav.nav import closed_loop as cl
+    from composite_nav.sim import Simulator, load_scenario
+
+    by = {(r["kind"], r["house"], r["mode"]): r for r in rows}
+    paths = []
+    for p in worst_houses(per, k):
+        kind, house = p["kind"], p["house"]
+        runs = [(m, by[(kind, house, m)]) for m in MODES if (kind, house, m) in by and "trace" in by[(kind, house, m)]]
+        if not runs:
+            continue
+        fig, ax = plt.subplots(2, 1, figsize=(9, 7))
+        line = runs[0][1]["trace"]["line"]
+        ax[0].plot(line[:, 0], line[:, 1], "k--", lw=1.2, label="expected line (first aisle)")
+        for m, r in runs:
+            tr = r["trace"]
+            lab = "%s %.1f mm%s" % (m, 1e3 * float(r["rmse_m"]), "" if r["finished"] else " (not finished)")
+            ax[0].plot(tr["xy"][:, 0], tr["xy"][:, 1], lw=1.0, label=lab)
+            ok = np.isfinite(tr["along"]) & np.isfinite(tr["lateral"])
+            ax[1].plot(tr["along"][ok], 100 * tr["lateral"][ok], ".", ms=2, label=lab)
+        ax[0].set_title("%s house %d: %s" % (kind, house, "within the bound" if p["pass"] else "FAIL: " + p["why"]))
+        ax[0].set_xlabel("x (m)")
+        ax[0].set_ylabel("y (m)")
+        ax[0].set_aspect("equal", adjustable="datalim")
+        ax[0].legend(fontsize=7)
+        ax[1].set_xlabel("distance along the aisle leg (m)")
+        ax[1].set_ylabel("lateral deviation (cm)")
+        ax[1].axhline(0, color="k", lw=0.5)
+        ax[1].grid(alpha=0.3)
+        ax[1].legend(fontsize=7)
+        fig.tight_layout()
+        path = os.path.join(out_dir, "worst_%s_%d.png" % (kind, house))
+        fig.savefig(path + ".tmp.png", dpi=90)
+        os.replace(path + ".tmp.png", path)
+        plt.close(fig)
+        paths.append(path)
+        # The frame at the fused run's largest deviation (else the first run's).
+        tr = dict(runs)["fusion"]["trace"] if "fusion" in dict(runs) else runs[0][1]["trace"]
+        lat = np.where(np.isfinite(tr["lateral"]), np.abs(tr["lateral"]), -1.0)
+        i = int(np.argmax(lat))
+        if lat[i] < 0:
+            continue
+        sc = load_scenario(scenario_name(kind, house))
+        sim = Simulator(sc, seed=house)
+        pose = (float(tr["xy"][i, 0]), float(tr["xy"][i, 1]), float(tr["yaw"][i]))
+        for _ in range(30):
+            sim.render_camera(pose)
+        img = np.ascontiguousarray(sim.render_camera(pose))
+        leg = sim.route[0]
+        r = _core.VisionPipeline(cl.vision_params(runs[0][1]["variant"], leg), cl._camera(sim)).process(img)
+        txt = ["%s house %d, %.1f m along: true deviation %+.1f cm" % (kind, house, float(tr["along"][i]),
+                                                                        100 * float(tr["lateral"][i])),
+               "vision: %s, offset %+.1f cm, reliability %.2f" % (
+                   "valid" if r.valid else "invalid (%s)" % r.reason, 100 * r.lateral_offset, r.reliability)]
+        for j, t in enumerate(txt):
+            cv2.putText(img, t, (8, 20 + 20 * j), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
+            cv2.putText(img, t, (8, 20 + 20 * j), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+        fpath = os.path.join(out_dir, "worst_%s_%d_frame.png" % (kind, house))
+        cv2.imwrite(fpath + ".tmp.png", img)
+        os.replace(fpath + ".tmp.png", fpath)
+        paths.append(fpath)
+    return paths
+
+
 def _write_csv(path: str, rows: List[Dict], fields: List[str]) -> None:
     with open(path + ".tmp", "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=fields, extrasaction="ignore")
@@ -176,6 +266,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--out", default="results/family")
     ap.add_argument("--quick", action="store_true", help="1 house, kinds dry and wet, 5 m legs")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--pictures", type=int, default=3, metavar="K",
+                    help="trajectory plot and camera frame of the K worst houses (0: none)")
     a = ap.parse_args(argv)
     kinds = [k for k in a.kinds.split(",") if k]
     modes = [m for m in a.modes.split(",") if m]
@@ -215,6 +307,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     head = "Generated houses %d..%d, kinds %s, modes %s, variant %s%s; %.0f s on %d processes.\n\n" % (
         a.first, a.first + houses - 1, ",".join(kinds), ",".join(modes), a.variant,
         ", first leg cut to %.1f m" % length if length else "", time.time() - t0, a.jobs)
+    pics = pictures(rows, per, a.pictures, a.out) if a.pictures > 0 else []
+    if pics:
+        rep += "\n\nPictures of the worst houses: " + ", ".join(os.path.basename(p) for p in pics)
     with open(os.path.join(a.out, "family.md"), "w") as f:
         f.write(head + rep + "\n")
     print(head + rep)
