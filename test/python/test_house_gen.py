@@ -314,6 +314,14 @@ def test_worst_houses_by_construction():
     assert worst_houses(per, 0) == []
 
 
+def test_family_nav_overrides_are_checked(tmp_path):
+    from composite_nav.nav import family
+    for bad in ("no_such_parameter=1", "noise_estimation", "noise_estimation=on"):
+        with pytest.raises(SystemExit):
+            family.main(["--nav", bad, "--out", str(tmp_path), "--no-progress"])
+    assert not (tmp_path / "family_runs.csv").exists()
+
+
 def test_quick_benchmark_writes_its_tables(tmp_path):
     """`python -m composite_nav.nav.family --quick`: one house, dry and wet, three modes."""
     import csv

@@ -23,6 +23,7 @@ import sys
 import time
 from typing import Dict, List, Optional, Sequence, Tuple
 
+from composite_nav import _core
 from composite_nav.sim.house_gen import KINDS, scenario_name
 
 MODES = ("fusion", "vision_only", "laser_only")
@@ -39,9 +40,10 @@ RUN_FIELDS = ["kind", "house", "mode", "variant", "rmse_m", "mae_m", "mdev_m", "
 
 def _one(job):
     from composite_nav.nav import closed_loop as cl
-    kind, house, mode, variant, length = job
+    kind, house, mode, variant, length, nav = job
     t0 = time.time()
-    r = cl.run(cl.RunConfig(scenario_name(kind, house), mode, seed=house, variant=variant, length=length))
+    r = cl.run(cl.RunConfig(scenario_name(kind, house), mode, seed=house, variant=variant, length=length,
+                            nav_overrides=dict(nav)))
     m = r.metrics
     row = {"kind": kind, "house": house, "mode": mode, "variant": variant, "rmse_m": m["rmse_m"], "mae_m": m["mae_m"],
            "mdev_m": m["mdev_m"], "ang_rmse_rad": m["ang_rmse_rad"], "finished": bool(r.finished),
@@ -181,7 +183,6 @@ def pictures(rows: List[Dict], per: List[Dict], k: int, out_dir: str) -> List[st
     import matplotlib.pyplot as plt
     import numpy as np
 
-    from composite_nav import _core
     from composite_nav.nav import closed_loop as cl
     from composite_nav.sim import Simulator, load_scenario
 
@@ -266,6 +267,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--out", default="results/family")
     ap.add_argument("--quick", action="store_true", help="1 house, kinds dry and wet, 5 m legs")
     ap.add_argument("--no-progress", action="store_true")
+    ap.add_argument("--nav", action="append", default=[], metavar="NAME=VALUE",
+                    help="navigator parameter override for every run (repeatable), e.g. noise_estimation=1")
     ap.add_argument("--pictures", type=int, default=3, metavar="K",
                     help="trajectory plot and camera frame of the K worst houses (0: none)")
     a = ap.parse_args(argv)
@@ -277,10 +280,20 @@ def main(argv: Optional[List[str]] = None) -> int:
     for m in modes:
         if m not in MODES:
             ap.error("unknown mode %r" % m)
+    nav = []
+    for kv in a.nav:
+        name, sep, value = kv.partition("=")
+        try:
+            nav.append((name, float(value)))
+        except ValueError:
+            ap.error("--nav wants NAME=VALUE with a number, got %r" % kv)
+        if not sep or not hasattr(_core.NavigationParams(), name):
+            ap.error("--nav: unknown navigator parameter %r" % name)
     houses, length = a.houses, a.length
     if a.quick:
         houses, kinds, length = 1, ["dry", "wet"], 5.0 if a.length is None else a.length
-    jobs = [(k, h, m, a.variant, length) for k in kinds for h in range(a.first, a.first + houses) for m in modes]
+    jobs = [(k, h, m, a.variant, length, tuple(nav)) for k in kinds for h in range(a.first, a.first + houses)
+            for m in modes]
     # the slow (rendering) runs first so the two workers end together
     jobs.sort(key=lambda j: j[2] == "laser_only")
     os.makedirs(a.out, exist_ok=True)
@@ -292,7 +305,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         for job, row in tqdm(pool.imap_unordered(_one, jobs), total=len(jobs), desc="family runs",
                              disable=a.no_progress):
             rows.append(row)
-    order = {(k, h, m): i for i, (k, h, m, _, _) in enumerate(
+    order = {(k, h, m): i for i, (k, h, m, *_) in enumerate(
         sorted(jobs, key=lambda j: (KINDS.index(j[0]), j[1], MODES.index(j[2]))))}
     rows.sort(key=lambda r: order[(r["kind"], r["house"], r["mode"])])
     per, summary = aggregate(rows)
@@ -304,8 +317,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     _write_csv(os.path.join(a.out, "family_houses.csv"), per,
                ["kind", "house", "fusion_rmse_m", "best_single_rmse_m", "excess", "pass", "why"])
     rep = format_report(rows, per, summary)
-    head = "Generated houses %d..%d, kinds %s, modes %s, variant %s%s; %.0f s on %d processes.\n\n" % (
+    head = "Generated houses %d..%d, kinds %s, modes %s, variant %s%s%s; %.0f s on %d processes.\n\n" % (
         a.first, a.first + houses - 1, ",".join(kinds), ",".join(modes), a.variant,
+        "".join(", %s=%g" % kv for kv in nav),
         ", first leg cut to %.1f m" % length if length else "", time.time() - t0, a.jobs)
     pics = pictures(rows, per, a.pictures, a.out) if a.pictures > 0 else []
     if pics:
