@@ -55,6 +55,9 @@ struct VisionInput {
   std::array<double, 2> lateral{{0, 0}};  ///< m
   double reliability = 0;                 ///< improved model
   double reliability_paper = 0;
+  /// The aisle width the vision measured between its two edges, m (NaN: not given). Against
+  /// the driven leg's width it tells a wrong edge pick (NavigationParams::vision_width_check).
+  double aisle_width = NAN;
 };
 
 /**
@@ -203,6 +206,15 @@ std::vector<PlanPose> fusedLinePlan(double heading_error, double lateral, double
  * 0 for a non-finite covariance.
  */
 double laserReliabilityPaper(const LaserInput& l, const NavigationParams& p);
+
+/**
+ * The vision's lateral variance for precision_weighting, m^2: vision_lateral_std^2, plus,
+ * with vision_width_check and a finite `measured_width` (m, between the two edges the
+ * vision chose) and `leg_width` > 0 (m, the driven aisle's), the square of
+ * max(f, 1 - f) (measured_width - leg_width), f = nav_fraction: the navigation line's error
+ * when one edge is picked wrong by the width's error. Frame-free (widths only).
+ */
+double visionLateralVariance(double measured_width, double leg_width, const NavigationParams& p);
 
 /**
  * The improved laser reliability: the pose's standard deviation across `path` (what line

@@ -347,6 +347,21 @@ const RouteLeg* Navigator::approachedAisle(const LegView& lv, const YawSample& l
   return leadsInto(lv.path, np) && facing ? &route_[leg_ + 1] : nullptr;
 }
 
+double visionLateralVariance(double measured_width, double leg_width, const NavigationParams& p) {
+  double var = p.vision_lateral_std * p.vision_lateral_std;
+  if (p.vision_width_check && std::isfinite(measured_width) && leg_width > 0) {
+    // The navigation line lies at nav_fraction f of the measured width from its edge, i.e.
+    // at (1 - f) x that edge + f x the other. One edge picked wrong by e (a cage bar, a glare
+    // stripe) moves the measured width by e and the line by (1 - f) e or f e: the larger
+    // share times the width's error is the line's error that the width shows. A pair
+    // shifted together (both edges wrong the same way) leaves the width right and is not
+    // seen here.
+    const double e = std::max(p.nav_fraction, 1.0 - p.nav_fraction) * (measured_width - leg_width);
+    var += e * e;
+  }
+  return var;
+}
+
 // Rule: the vision sample is the latest observation's yaw and offset of the navigation line
 // that `seen` (the aisle in view, or null) prescribes, rated by the selected model. Its
 // precision enters only when the laser's does too (improved model), else eq. 13 mixes by
@@ -361,7 +376,7 @@ YawSample Navigator::visionSample(const RouteLeg* seen) const {
   vs.lateral = vision_.lateral[k];
   vs.reliability = P.reliability_model == VisionReliabilityModel::Paper ? vision_.reliability_paper : vision_.reliability;
   if (P.reliability_model != VisionReliabilityModel::Paper && P.precision_weighting)
-    vs.precision = 1.0 / (P.vision_lateral_std * P.vision_lateral_std);
+    vs.precision = 1.0 / visionLateralVariance(vision_.aisle_width, seen->width, P);
   vs.stamp = vision_.stamp;
   return vs;
 }

@@ -50,6 +50,7 @@ VisionInput visionInput(const VisionResult& r, double stamp, YawMode yaw_mode) {
   }
   in.reliability = r.reliability_improved;
   in.reliability_paper = r.reliability_paper;
+  if (r.valid) in.aisle_width = r.aisle_width;
   return in;
 }
 

@@ -68,7 +68,10 @@ void bindControl(py::module_& m) {
       .def_readwrite("yaw", &VisionInput::yaw)
       .def_readwrite("lateral", &VisionInput::lateral)
       .def_readwrite("reliability", &VisionInput::reliability)
-      .def_readwrite("reliability_paper", &VisionInput::reliability_paper);
+      .def_readwrite("reliability_paper", &VisionInput::reliability_paper)
+      .def_readwrite("aisle_width", &VisionInput::aisle_width);
+  m.def("vision_lateral_variance", &visionLateralVariance, py::arg("measured_width"), py::arg("leg_width"),
+        py::arg("params"));
   py::class_<LaserInput>(m, "LaserInput")
       .def(py::init<>())
       .def_readwrite("valid", &LaserInput::valid)

@@ -218,6 +218,68 @@ TEST(Navigation, GatingRejectsAnOutlierWhenTheOtherSourceAgrees) {
   EXPECT_NEAR(o.yaw_fused, 12.5 * kDeg, 0.5 * kDeg);
 }
 
+TEST(Navigation, VisionLateralVarianceFromTheWidthByConstruction) {
+  NavigationParams p;  // vision_lateral_std 5 mm, nav_fraction 1/3
+  const double s0 = p.vision_lateral_std * p.vision_lateral_std;
+  EXPECT_DOUBLE_EQ(visionLateralVariance(1.2, 1.2, p), s0);
+  // 6 cm too wide: one edge 6 cm off moves the line by 2/3 of it at most, 4 cm.
+  EXPECT_NEAR(visionLateralVariance(1.26, 1.2, p), s0 + 0.04 * 0.04, 1e-12);
+  EXPECT_NEAR(visionLateralVariance(1.14, 1.2, p), s0 + 0.04 * 0.04, 1e-12);
+  p.nav_fraction = 0.25;  // the larger share is 3/4
+  EXPECT_NEAR(visionLateralVariance(1.28, 1.2, p), s0 + 0.06 * 0.06, 1e-12);
+  // No width measured, no leg width, or the check off: the constant.
+  EXPECT_DOUBLE_EQ(visionLateralVariance(NAN, 1.2, p), s0);
+  EXPECT_DOUBLE_EQ(visionLateralVariance(1.3, 0.0, p), s0);
+  p.vision_width_check = false;
+  EXPECT_DOUBLE_EQ(visionLateralVariance(1.3, 1.2, p), s0);
+}
+
+// A wrong edge pick that the pairwise gate cannot see (a glare stripe 6 cm inside the right
+// cage base: the line reads 2 cm off, its yaw a little): with the width check the laser,
+// which is right, carries the fused offset; without it the vision's fixed 16:1 precision
+// keeps the fused offset on the wrong line. Both sources keep their reliability.
+TEST(Navigation, AWrongEdgePickShownByTheWidthHandsTheLineToTheLaser) {
+  for (bool check : {true, false}) {
+    NavigationParams p;
+    p.vision_width_check = check;
+    const RouteLeg leg = aisle(40);
+    Navigator nav(p, {leg});
+    Robot r;
+    r.y = legPath(leg, p.nav_fraction).y0;  // on the left navigation line
+    const double dt = 0.05;
+    double t = 0;
+    double fused = 0;
+    int n = 0;
+    for (int i = 0; i < 60; ++i, t += dt) {
+      VisionInput v = exactVision(r, leg, p, t);
+      v.aisle_width = leg.width;
+      if (i >= 20) {
+        // the right edge 6 cm inside: width 6 cm short, the left line (1 - f) e + f e' ...
+        // with f = 1/3 the left line moves by 1/3 of the right edge's error, the right
+        // line by 2/3 of it; both read to the left of the truth.
+        v.aisle_width = leg.width - 0.06;
+        v.lateral[0] -= 0.02;
+        v.lateral[1] -= 0.04;
+      }
+      nav.setVision(v);
+      nav.setLaser(laserAt(r.x, r.y, r.yaw, t, 1.0));  // cross-track std 2 cm, the floor
+      const NavOutput o = nav.step(t, dt);
+      EXPECT_FALSE(o.vision_gated) << i;
+      if (i >= 30) {
+        fused += o.lateral_fused;
+        ++n;
+      }
+    }
+    // The truth is 0; the wrong pick says -0.02 m (lateral of the left line). With the check
+    // the vision's variance is 5^2 + 40^2 mm^2 against the laser's 20^2: the laser's share
+    // is 0.8. Without it 5^2 against 20^2: the vision's share is 0.94.
+    if (check)
+      EXPECT_LT(std::abs(fused / n), 0.3 * 0.02) << "the laser carries the line";
+    else
+      EXPECT_GT(std::abs(fused / n), 0.75 * 0.02) << "without the check the wrong line wins";
+  }
+}
+
 // One source left (the laser lost, as in a waterlogged aisle): a wrong edge pick on every
 // other frame has no second source to disagree with, so only the history (the odometry-
 // predicted state) can reject it. A change that persists beyond gate_max_coast is accepted.
