@@ -12,6 +12,9 @@
  *
  * Model, per filter update:
  *  - prediction: amcl's "diff" odometry model (odom_alpha1..4) through MRPT's Thrun model;
+ *    its variances grow with the square of the increment up to odom_noise_ref_d (m) /
+ *    odom_noise_ref_a (rad) and linearly beyond (one large increment between sparse scans is
+ *    as uncertain as the same motion in steps of that size);
  *  - weighting: amcl's likelihood field, p = z_hit N(d; 0, sigma_hit) + z_rand / range_max,
  *    d = distance of a beam end point to the nearest obstacle cell (clamped to
  *    laser_likelihood_max_dist), summed as log-likelihoods over laser_max_beams evenly
@@ -19,6 +22,12 @@
  *    With laser_cube_sum the scan weight is amcl's instead: 1 + sum over the beams of p^3
  *    (the log of it is what update() works with), flat enough that a few beams which disagree
  *    with the map cannot move the estimate along a featureless aisle;
+ *  - progressive correction: when the one-shot weighting would leave an effective sample
+ *    size fraction below temper_ess (a prediction much wider than the likelihood, as after a
+ *    large increment), the likelihood is applied in up to temper_max_stages pieces, each
+ *    keeping half the set effective, with systematic resampling and a regularisation jitter
+ *    in between (LocalizerEstimate::tempering_stages says how many ran); otherwise the update
+ *    is the one-shot one, unchanged;
  *  - resampling: KLD-adaptive sample size (Fox; needs multinomial resampling, MRPT's
  *    pfStandardProposal resamples every update) or a fixed count resampled when the
  *    effective sample size falls below `resample_ess` every `resample_interval` updates;
@@ -38,11 +47,14 @@
  * or a step that fails (a decomposition that does not succeed, a non-finite estimate) leaves
  * the particles, the recovery averages, the time line and the state as they were, and the
  * estimate says why (valid = false, reason). An odometry increment between two consecutive
- * scans beyond max_odom_jump_xy / max_odom_jump_yaw is not motion: the particles are not
+ * scans beyond max(max_odom_jump_xy, max_odom_speed x dt) / max(max_odom_jump_yaw,
+ * max_odom_yaw_rate x dt), dt the time between their stamps (fixed limits only after
+ * resetClock), is not motion: the particles are not
  * moved by it, the cloud is widened by odom_jump_spread_xy / _yaw and the filter leaves
  * Tracking until it has converged again (converged_updates). Cost of one update: at most
  * max_particles x min(laser_max_beams, n) likelihood lookups for the weighting plus as many
- * for the recovery injections; scans of more than kMaxScanBeams beams are refused.
+ * for the recovery injections and as many per progressive-correction stage; scans of more
+ * than kMaxScanBeams beams are refused.
  *
  * Thread safety: not re-entrant; callers serialise all calls (the nodelet uses a mutex).
  * Random numbers: every draw (initialisation, motion samples, KLD / resampling, recovery
@@ -128,6 +140,7 @@ struct LocalizerEstimate {
   double w_slow = 0.0, w_fast = 0.0;  ///< recovery averages
   int injected = 0;              ///< random particles injected on this update
   bool odom_jump = false;        ///< the odometry jumped on this scan: prediction skipped, cloud widened
+  int tempering_stages = 0;      ///< progressive-correction stages of this update (0: one-shot; temper_ess)
 };
 
 /**
@@ -237,6 +250,7 @@ class Localizer {
   Pose2 odom_at_update_;         // odometry at the last filter update (re-based at a jump)
   bool have_last_odom_ = false;  // a scan was accepted since the initialisation
   Pose2 last_odom_;              // odometry of the last accepted scan (jump detection)
+  double last_odom_stamp_ = -1e300;  // its stamp (-1e300: no time line, after resetClock)
   bool rejoining_ = false;       // re-converging locally after an odometry jump (full likelihood)
   Pose2 map_to_odom_;
   double last_stamp_ = -1e300;

@@ -78,9 +78,16 @@ mrpt::math::CMatrixDouble33 odometryCovariance(const Pose2& d, const LocalizerPa
   const double r2 = wrapAngle(d.yaw - r1);
   auto nearer = [](double a) { return std::min(std::abs(wrapAngle(a)), std::abs(wrapAngle(a - M_PI))); };
   const double r1n = nearer(r1), r2n = nearer(r2);
-  const double v_r1 = P.odom_alpha1 * r1n * r1n + P.odom_alpha2 * t * t;
-  const double v_t = P.odom_alpha3 * t * t + P.odom_alpha4 * (r1n * r1n + r2n * r2n);
-  const double v_r2 = P.odom_alpha1 * r2n * r2n + P.odom_alpha2 * t * t;
+  // amcl's variances are alpha x motion^2: right for increments of one update, but one
+  // increment of n updates' motion would get n^2 times the variance of one update where n
+  // independent updates give n times. Beyond odom_noise_ref_d / _a the square becomes
+  // ref x motion: linear growth, as for independent errors over successive stretches of
+  // length ref (a random walk), continuous at ref. Below ref nothing changes.
+  auto sq = [](double m, double ref) { return ref > 0.0 && m > ref ? m * ref : m * m; };
+  const double qt = sq(t, P.odom_noise_ref_d), q1 = sq(r1n, P.odom_noise_ref_a), q2 = sq(r2n, P.odom_noise_ref_a);
+  const double v_r1 = P.odom_alpha1 * q1 + P.odom_alpha2 * qt;
+  const double v_t = P.odom_alpha3 * qt + P.odom_alpha4 * (q1 + q2);
+  const double v_r2 = P.odom_alpha1 * q2 + P.odom_alpha2 * qt;
   Eigen::Matrix3d J;  // d(x, y, phi) / d(r1, t, r2)
   J << -t * std::sin(r1), std::cos(r1), 0.0, t * std::cos(r1), std::sin(r1), 0.0, 1.0, 0.0, 1.0;
   const Eigen::Matrix3d C = J * Eigen::Vector3d(v_r1, v_t, v_r2).asDiagonal() * J.transpose();
@@ -234,13 +241,23 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
   // Scan log-likelihood of particle i at (px, py, yaw); accumulates the recovery averages.
   double weigh(size_t i, double px, double py, double yaw) const {
     const double ll = logLik(px, py, yaw);
+    accumulate(i, ll);
+    return ll;
+  }
+
+  // Adds particle i, of scan log-likelihood ll, to the recovery averages.
+  void accumulate(size_t i, double ll) const {
     const double w = std::exp(m_particles[i].log_w);  // previous weight (normalised: max 1)
     // Mean per-beam likelihood (cube_sum: mean per-beam p^3), the scale of w_slow / w_fast.
     const double nbd = static_cast<double>(std::max<size_t>(1, nb));
     acc_wl += w * (cube_sum ? std::expm1(ll) / nbd : std::exp(ll / nbd));
     acc_w += w;
-    return ll;
   }
+
+  // Progressive correction of a degenerate update (see step()); set per update.
+  double temper_ess = 0.0;  // trigger: ESS fraction of the one-shot update below this; 0: off
+  int temper_max_stages = 0;
+  mutable int temper_stages = 0;  // stages run on the last step()
 
   double PF_SLAM_computeObservationLikelihoodForParticle(
       const mrpt::bayes::CParticleFilter::TParticleFilterOptions& /*opts*/, const size_t i,
@@ -275,12 +292,16 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
       }
     }
     // 2) Update: weight by the scan likelihood (tempered by powFactor).
+    std::vector<double> ll(m_particles.size());
     for (size_t i = 0; i < m_particles.size(); ++i) {
       const auto& d = m_particles[i].d;
-      const double ll = weigh(i, d.x, d.y, d.phi);
-      if (!std::isfinite(ll)) throw std::runtime_error("non-finite scan log-likelihood");
-      m_particles[i].log_w += ll * o.powFactor;
+      ll[i] = weigh(i, d.x, d.y, d.phi);
+      if (!std::isfinite(ll[i])) throw std::runtime_error("non-finite scan log-likelihood");
     }
+    temper_stages = 0;
+    if (temper_ess > 0.0 && temper_max_stages > 0 && essAfter(ll, o.powFactor) < temper_ess)
+      temper(ll, o.powFactor, rng);
+    for (size_t i = 0; i < m_particles.size(); ++i) m_particles[i].log_w += ll[i] * o.powFactor;
     // 3) Normalise, 4) resample (fixed sample size only: KLD resamples in the prediction).
     normalizeWeights();
     const double ess = ESS();
@@ -294,6 +315,89 @@ class Localizer::Filter : public mrpt::slam::CMonteCarloLocalization2D {
   }
 
  private:
+  // ESS fraction (sum w)^2 / (N sum w^2) of the weights exp(log_w + delta ll), the set untouched.
+  double essAfter(const std::vector<double>& ll, double delta) const {
+    const size_t M = m_particles.size();
+    double mx = -std::numeric_limits<double>::infinity();
+    for (size_t i = 0; i < M; ++i) mx = std::max(mx, m_particles[i].log_w + delta * ll[i]);
+    double s1 = 0.0, s2 = 0.0;
+    for (size_t i = 0; i < M; ++i) {
+      const double w = std::exp(m_particles[i].log_w + delta * ll[i] - mx);
+      s1 += w;
+      s2 += w * w;
+    }
+    return s2 > 0.0 ? s1 * s1 / (static_cast<double>(M) * s2) : 0.0;
+  }
+
+  // Progressive correction (Oudjane and Musso; adaptive tempering in sequential Monte Carlo):
+  // when the prediction is much wider than the scan likelihood (a large odometry increment
+  // under a motion noise that grows with it), a one-shot update leaves a handful of particles
+  // carrying all the weight, wherever the cloud happened to put them, not where the
+  // likelihood peaks. Instead the likelihood is applied in pieces: the largest exponent
+  // that keeps half of the set effective, then systematic resampling and a regularisation
+  // jitter (Gaussian kernel with the cloud's covariance times Silverman's bandwidth factor
+  // for 3 dimensions, so the copies explore around the survivors), then the next piece on
+  // the moved particles, until the rest of the exponent can be applied at once or
+  // temper_max_stages is reached. On return ll holds the final particles' log-likelihoods
+  // scaled so that the caller's log_w += ll * full applies exactly the part of the exponent
+  // the stages did not use. The recovery averages are recomputed on the final set: the
+  // local search is what the scan is compared with, so random particles are injected only
+  // when it found no fit (locally before globally).
+  void temper(std::vector<double>& ll, double full, RandomSource& rng) {
+    const size_t M = m_particles.size();
+    constexpr double kStageEss = 0.5;
+    const double h = std::pow(4.0 / 5.0, 1.0 / 7.0) * std::pow(static_cast<double>(M), -1.0 / 7.0);
+    double left = full;
+    while (temper_stages < temper_max_stages && essAfter(ll, left) < kStageEss) {
+      // Largest delta in (0, left) with ESS >= kStageEss (ESS falls as delta grows).
+      double lo = 0.0, hi = left;
+      for (int it = 0; it < 40; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (essAfter(ll, mid) >= kStageEss ? lo : hi) = mid;
+      }
+      const double delta = std::max(lo, 1e-6 * full);
+      for (size_t i = 0; i < M; ++i) m_particles[i].log_w += delta * ll[i];
+      left -= delta;
+      resampleSystematic(rng);
+      // Kernel: the resampled cloud's covariance (yaw about its circular mean).
+      double mx = 0.0, my = 0.0, sc = 0.0, ss = 0.0;
+      for (const auto& p : m_particles) {
+        mx += p.d.x;
+        my += p.d.y;
+        sc += std::cos(p.d.phi);
+        ss += std::sin(p.d.phi);
+      }
+      mx /= M;
+      my /= M;
+      const double ma = std::atan2(ss, sc);
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      for (const auto& p : m_particles) {
+        const Eigen::Vector3d v(p.d.x - mx, p.d.y - my, wrapAngle(p.d.phi - ma));
+        C += v * v.transpose();
+      }
+      C /= static_cast<double>(M);
+      Eigen::Matrix3d Z;
+      std::string why;
+      if (!covarianceSqrt(C, &Z, &why)) throw std::runtime_error("tempering kernel: " + why);
+      Z *= h;
+      for (size_t i = 0; i < M; ++i) {
+        auto& d = m_particles[i].d;
+        const Eigen::Vector3d n(rng.normal(), rng.normal(), rng.normal());
+        const Eigen::Vector3d j = Z * n;
+        d.x += j(0);
+        d.y += j(1);
+        d.phi = wrapAngle(d.phi + j(2));
+        ll[i] = logLik(d.x, d.y, d.phi);
+        if (!std::isfinite(ll[i])) throw std::runtime_error("non-finite scan log-likelihood");
+      }
+      ++temper_stages;
+    }
+    if (temper_stages == 0) return;
+    acc_wl = acc_w = 0.0;
+    for (size_t i = 0; i < M; ++i) accumulate(i, ll[i]);
+    for (auto& v : ll) v *= left / full;
+  }
+
   // Dieter Fox's KLD sampling as PF_SLAM_implementation_pfStandardProposal does it: draw
   // parents by weight (MRPT's 20-bin lookup table of fastDrawSample), move each by a motion
   // sample, grow the set until it covers the occupied (x, y, phi) bins to KLD_epsilon.
@@ -570,7 +674,10 @@ void Localizer::initGaussian(double x, double y, double yaw, double cxx, double 
   initGaussianUnchecked(x, y, yaw, cxx, cyy, caa);
 }
 
-void Localizer::resetClock() { last_stamp_ = -1e300; }
+void Localizer::resetClock() {
+  last_stamp_ = -1e300;
+  last_odom_stamp_ = -1e300;  // the time since the last scan is unknown: fixed jump limits only
+}
 
 // The re-initialisation at the current estimate (setParams) comes here directly: its pose and
 // spread come from the filter itself (a global set's variance can exceed the bounds above).
@@ -786,11 +893,16 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   if (have_last_odom_) {
     const Pose2 d = between(last_odom_, odom);
     const double dxy = std::hypot(d.x, d.y);
-    if ((P.max_odom_jump_xy > 0.0 && dxy > P.max_odom_jump_xy) ||
-        (P.max_odom_jump_yaw > 0.0 && std::abs(d.yaw) > P.max_odom_jump_yaw))
+    // The limits grow with the time between the scans: 2 m between two scans 40 ms apart is a
+    // fault, 8 m between two keyframes 6 s apart is driving. Without a time line (after
+    // resetClock) only the fixed limits apply.
+    const double dt = last_odom_stamp_ > -1e300 ? std::max(0.0, scan.stamp - last_odom_stamp_) : 0.0;
+    const double lim_xy = std::max(P.max_odom_jump_xy, P.max_odom_speed * dt);
+    const double lim_yaw = std::max(P.max_odom_jump_yaw, P.max_odom_yaw_rate * dt);
+    if ((P.max_odom_jump_xy > 0.0 && dxy > lim_xy) || (P.max_odom_jump_yaw > 0.0 && std::abs(d.yaw) > lim_yaw))
       jump = true;
-    jump_what = "odometry jump of " + num(dxy) + " m / " + num(d.yaw) + " rad between two scans (limits " +
-                num(P.max_odom_jump_xy) + " m / " + num(P.max_odom_jump_yaw) + " rad)";
+    jump_what = "odometry jump of " + num(dxy) + " m / " + num(d.yaw) + " rad between two scans " + num(dt) +
+                " s apart (limits " + num(lim_xy) + " m / " + num(lim_yaw) + " rad)";
   }
   // At a jump the prediction's reference is re-based: the increment since the last update is lost.
   const Pose2 ref = jump ? odom : odom_at_update_;
@@ -815,6 +927,7 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
     if (!nf.empty()) return reject("carried estimate not finite: " + nf);
     last_stamp_ = scan.stamp;
     last_odom_ = odom;
+    last_odom_stamp_ = scan.stamp;
     have_last_odom_ = true;
     ex_.swap(ex);
     ey_.swap(ey);
@@ -854,6 +967,8 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   pf_->ey = ey.data();
   pf_->nb = ex.size();
   pf_->acc_wl = pf_->acc_w = 0.0;
+  pf_->temper_ess = P.temper_ess;
+  pf_->temper_max_stages = P.temper_max_stages;
 
   // After a jump the filter is not trusted (not Tracking) but still local: the full
   // likelihood pulls the widened cloud back together; tempering is for global hypotheses.
@@ -963,6 +1078,7 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   w_fast_ = w_fast;
   last_stamp_ = scan.stamp;
   last_odom_ = odom;
+  last_odom_stamp_ = scan.stamp;
   have_last_odom_ = true;
   odom_at_update_ = odom;
   have_odom_ = true;
@@ -979,6 +1095,7 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   e.odom_jump = jump;
   e.injected = injected;
   e.ess = ess;
+  e.tempering_stages = pf_->temper_stages;
   e.w_slow = w_slow_;
   e.w_fast = w_fast_;
   e.beams_used = static_cast<int>(ex_.size());

@@ -88,7 +88,8 @@ void bindLocalizer(py::module_& m) {
       .def_readonly("ess", &LocalizerEstimate::ess)
       .def_readonly("w_slow", &LocalizerEstimate::w_slow)
       .def_readonly("w_fast", &LocalizerEstimate::w_fast)
-      .def_readonly("injected", &LocalizerEstimate::injected);
+      .def_readonly("injected", &LocalizerEstimate::injected)
+      .def_readonly("tempering_stages", &LocalizerEstimate::tempering_stages);
 
   py::class_<Localizer>(m, "Localizer")
       .def(py::init<const LocalizerParams&>(), py::arg("params") = LocalizerParams{})

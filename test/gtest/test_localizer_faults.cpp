@@ -410,3 +410,38 @@ TEST(LocalizerFaults, ResetClockAcceptsOlderStampsKeepingTheFilter) {
   EXPECT_EQ(e.state, LocalizerState::Tracking);
   EXPECT_LT(d.error(e), 0.3);
 }
+
+// Sparse scans: the robot drives 3 m (0.5 m/s for 6 s) with no scan in between, as with a
+// starved CPU or a bag of keyframes. 3 m is beyond max_odom_jump_xy (2 m), but 0.5 m/s is
+// far below max_odom_speed (5 m/s): motion, so the prediction moves the cloud by it and the
+// estimate after the gap is near the truth. The same increment is a jump with the speed
+// limit off (max_odom_speed 0: the fixed limit alone) and after resetClock (no time line:
+// the fixed limits alone): the prediction is skipped and the estimate stays ~3 m behind.
+// (Whether the filter is Tracking right after the gap is not asserted: with the default
+// alphas a 3 m increment spreads the cloud across the aisle by more than the 2.75 m aisle
+// pitch, doc/LOCALIZER.md "Sparse scans".)
+TEST(LocalizerFaults, SparseScansCarryMotionNotJumps) {
+  for (const int mode : {0, 1, 2}) {  // 0: defaults, 1: max_odom_speed 0, 2: resetClock before the gap's scan
+    LocalizerParams p = faultParams();
+    if (mode == 1) p.max_odom_speed = 0.0;
+    Localizer loc(p);
+    Drive d;
+    startTracking(loc, d);
+    for (int k = 0; k < 150; ++k) d.advance();  // 6 s, 3 m, no scan
+    if (mode == 2) loc.resetClock();
+    const LocalizerEstimate e = d.step(loc);
+    ASSERT_TRUE(e.valid) << e.reason;
+    std::printf("[gap mode %d] odom_jump %d, error %.3f m, %s: %s\n", mode, e.odom_jump, d.error(e),
+                toString(e.state), e.reason.c_str());
+    EXPECT_TRUE(e.filter_updated);
+    if (mode == 0) {
+      EXPECT_FALSE(e.odom_jump) << e.reason;
+      EXPECT_EQ(e.reason, "ok");
+      EXPECT_LT(d.error(e), 1.0);
+    } else {
+      EXPECT_TRUE(e.odom_jump) << e.reason;
+      EXPECT_NE(e.state, LocalizerState::Tracking);
+      EXPECT_GT(d.error(e), 2.0);
+    }
+  }
+}

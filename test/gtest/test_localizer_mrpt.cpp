@@ -22,6 +22,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <random>
 #include <vector>
 
 #include "composite_nav/grid_map.h"
@@ -83,6 +84,24 @@ struct Step {
   double stamp;
 };
 
+// An MRPT scan as the localizer's input (odometry left to the caller). rightToLeft: beam 0 is
+// the rightmost (-A/2), as in ROS with a positive increment.
+Step stepFromScan(const mrpt::obs::CObservation2DRangeScan& o) {
+  Step s;
+  const size_t N = o.getScanSize();
+  s.ranges.resize(N);
+  for (size_t i = 0; i < N; ++i) {
+    const size_t j = o.rightToLeft ? i : N - 1 - i;
+    s.ranges[i] = o.getScanRangeValidity(j) ? o.getScanRange(j) : NAN;
+  }
+  s.angle_min = -0.5 * o.aperture;
+  s.inc = o.aperture / (N - 1.0);
+  s.range_max = o.maxRange;
+  s.laser = {o.sensorPose.x(), o.sensorPose.y(), o.sensorPose.yaw()};
+  s.stamp = mrpt::Clock::toDouble(o.timestamp);
+  return s;
+}
+
 std::vector<Step> readLog() {
   std::vector<Step> steps;
   mrpt::io::CFileGZInputStream f(kLog);
@@ -95,23 +114,35 @@ std::vector<Step> readLog() {
     if (auto m = act->getBestMovementEstimation()) odo = odo + m->poseChange->getMeanVal();
     auto o = sf->getObservationByClass<mrpt::obs::CObservation2DRangeScan>();
     if (!o) continue;
-    Step s;
+    Step s = stepFromScan(*o);
     s.odom = {odo.x(), odo.y(), odo.phi()};
-    const size_t N = o->getScanSize();
-    s.ranges.resize(N);
-    // rightToLeft: beam 0 is the rightmost (-A/2), as in ROS with a positive increment.
-    for (size_t i = 0; i < N; ++i) {
-      const size_t j = o->rightToLeft ? i : N - 1 - i;
-      s.ranges[i] = o->getScanRangeValidity(j) ? o->getScanRange(j) : NAN;
-    }
-    s.angle_min = -0.5 * o->aperture;
-    s.inc = o->aperture / (N - 1.0);
-    s.range_max = o->maxRange;
-    s.laser = {o->sensorPose.x(), o->sensorPose.y(), o->sensorPose.yaw()};
-    s.stamp = mrpt::Clock::toDouble(o->timestamp);
     steps.push_back(std::move(s));
   }
   return steps;
+}
+
+// The simplemap's keyframes in order: the scan of each (odometry not set) and its pose, the
+// ground truth of a keyframe replay (the map is built from the same poses).
+struct Keyframes {
+  std::vector<Step> steps;
+  std::vector<Pose2> truth;
+};
+
+Keyframes readKeyframes() {
+  Keyframes kf;
+  mrpt::maps::CSimpleMap sm;
+  EXPECT_TRUE(sm.loadFromFile(kMap));
+  for (size_t i = 0; i < sm.size(); ++i) {
+    mrpt::poses::CPose3DPDF::Ptr pose;
+    mrpt::obs::CSensoryFrame::Ptr sf;
+    sm.get(i, pose, sf);
+    auto o = sf->getObservationByClass<mrpt::obs::CObservation2DRangeScan>();
+    if (!o) continue;
+    const mrpt::poses::CPose3D p = pose->getMeanVal();
+    kf.steps.push_back(stepFromScan(*o));
+    kf.truth.push_back({p.x(), p.y(), p.yaw()});
+  }
+  return kf;
 }
 
 LocalizerParams realParams() {
@@ -246,4 +277,84 @@ TEST(LocalizerMrpt, ConvergesAndTracksRealLog) {
               "median match global %.2f, gaussian %.2f\n",
               worst, worst_end, g.median_match_after_convergence, r.median_match_after_convergence);
   EXPECT_LT(worst_end, 0.15);
+}
+
+// Sparse scans: the simplemap's 72 keyframes replayed in order as the only scans, as a bag of
+// keyframes (or a localizer starved of CPU) delivers them. The keyframe poses are the ground
+// truth (the map is built from them). Odometry is the true increment between consecutive
+// keyframes, in the previous keyframe's frame, with seeded Gaussian noise of wheel-odometry
+// size over such increments: x and y each sigma = 4 % of the distance + 1 cm, yaw sigma = 4 %
+// of the turn + 0.01 rad per metre driven (heading drift from wheel-diameter mismatch) +
+// 0.25 deg. Start: a coarse Gaussian guess 0.4 m / 0.3 m and 10 deg off the first keyframe,
+// prior sigma 0.5 m / 0.25 rad (covers it at < 1 sigma per axis). The localizer runs with its
+// default parameters except what this input needs: update_min_d = update_min_a = 0 (every
+// keyframe is a scan to use) and the seed. The RMSE counts every keyframe from index
+// kKeyframeSkip on: keyframe 0 is weighted without motion, and the state machine's
+// converged_updates (3) moving updates are what it allows itself to converge from a prior.
+TEST(LocalizerMrpt, TracksSparseKeyframes) {
+  if (!haveData()) GTEST_SKIP() << "mrpt-common datasets not found in " << kDir << " (apt-get install mrpt-common)";
+  const OccupancyGridData map = buildMap(0.05, true);
+  Keyframes kf = readKeyframes();
+  ASSERT_GE(kf.steps.size(), 60u);
+  constexpr size_t kKeyframeSkip = 3;
+  double max_t = 0, max_r = 0, sum_t = 0;
+  for (size_t k = 1; k < kf.truth.size(); ++k) {
+    const Pose2 d = between(kf.truth[k - 1], kf.truth[k]);
+    max_t = std::max(max_t, std::hypot(d.x, d.y));
+    max_r = std::max(max_r, std::abs(d.yaw));
+    sum_t += std::hypot(d.x, d.y);
+  }
+  std::printf("%zu keyframes, %.1f m; increments: mean %.2f m, max %.2f m, max turn %.1f deg\n", kf.truth.size(),
+              sum_t, sum_t / (kf.truth.size() - 1), max_t, max_r / kDeg);
+
+  const int kSeeds[] = {1, 2, 3, 4, 5};
+  for (const int seed : kSeeds) {
+    std::mt19937 eng(static_cast<uint32_t>(seed));
+    std::normal_distribution<double> n01(0.0, 1.0);
+    Pose2 odo{0.0, 0.0, 0.0};
+    for (size_t k = 0; k < kf.steps.size(); ++k) {
+      if (k > 0) {
+        const Pose2 d = between(kf.truth[k - 1], kf.truth[k]);
+        const double t = std::hypot(d.x, d.y);
+        const double s_xy = 0.04 * t + 0.01, s_yaw = 0.04 * std::abs(d.yaw) + 0.01 * t + 0.25 * kDeg;
+        const Pose2 noisy{d.x + s_xy * n01(eng), d.y + s_xy * n01(eng), d.yaw + s_yaw * n01(eng)};
+        odo = compose(odo, noisy);
+      }
+      kf.steps[k].odom = odo;  // stamps: the scans' own (0.2-83 s apart)
+    }
+    LocalizerParams p;
+    p.seed = seed;
+    p.update_min_d = 0.0;
+    p.update_min_a = 0.0;
+    Localizer loc(p);
+    loc.setMap(map);
+    const Pose2& t0 = kf.truth[0];
+    loc.initGaussian(t0.x + 0.4, t0.y - 0.3, t0.yaw + 10 * kDeg, 0.25, 0.25, 0.0625);
+    const RunResult r = run(loc, kf.steps, false);
+    double se = 0, se_yaw = 0, worst = 0;
+    size_t worst_k = 0, n = 0;
+    for (size_t k = kKeyframeSkip; k < r.est.size(); ++k) {
+      const double e = std::hypot(r.est[k].pose.x - kf.truth[k].x, r.est[k].pose.y - kf.truth[k].y);
+      const double ey = std::remainder(r.est[k].pose.yaw - kf.truth[k].yaw, 2 * M_PI);
+      se += e * e;
+      se_yaw += ey * ey;
+      ++n;
+      if (e > worst) {
+        worst = e;
+        worst_k = k;
+      }
+      if (std::getenv("CN_DEBUG"))
+        std::printf("    kf %2zu err %.3f m %.2f deg n=%d ess %.4f stages %d %s\n", k, e, ey / kDeg, r.est[k].particles, r.est[k].ess, r.est[k].tempering_stages,
+                    toString(r.est[k].state));
+    }
+    const double rmse = std::sqrt(se / n), rmse_yaw = std::sqrt(se_yaw / n);
+    std::printf("[keyframes seed %d] keyframes %zu-%zu: position RMSE %.3f m, yaw RMSE %.2f deg, worst %.3f m at "
+                "keyframe %zu; final state %s\n",
+                seed, kKeyframeSkip, r.est.size() - 1, rmse, rmse_yaw / kDeg, worst, worst_k,
+                toString(r.est.back().state));
+    EXPECT_LE(rmse, 0.10) << "seed " << seed;
+    EXPECT_LE(worst, 0.30) << "seed " << seed << " keyframe " << worst_k;
+    EXPECT_LE(rmse_yaw, 2.0 * kDeg) << "seed " << seed;
+    EXPECT_EQ(r.est.back().state, LocalizerState::Tracking) << "seed " << seed;
+  }
 }
