@@ -12,9 +12,10 @@
  *
  * Model, per filter update:
  *  - prediction: amcl's "diff" odometry model (odom_alpha1..4) through MRPT's Thrun model;
- *    its variances grow with the square of the increment up to odom_noise_ref_d (m) /
- *    odom_noise_ref_a (rad) and linearly beyond (one large increment between sparse scans is
- *    as uncertain as the same motion in steps of that size);
+ *    an increment beyond odom_noise_step_d (m) / odom_noise_step_a (rad) is predicted as its
+ *    equal sub-steps (splitIncrement), each drawn with that noise and composed per particle
+ *    (one large increment between sparse scans is as uncertain as the same motion in updates
+ *    of that size, not quadratically more);
  *  - weighting: amcl's likelihood field, p = z_hit N(d; 0, sigma_hit) + z_rand / range_max,
  *    d = distance of a beam end point to the nearest obstacle cell (clamped to
  *    laser_likelihood_max_dist), summed as log-likelihoods over laser_max_beams evenly
@@ -151,6 +152,21 @@ struct LocalizerEstimate {
  * decomposition fails or does not give three finite eigenvalues, or Z is not finite.
  */
 bool covarianceSqrt(const Eigen::Matrix3d& cov, Eigen::Matrix3d* Z, std::string* why);
+
+/** An odometry increment cut into `steps` equal sub-steps `step` (compose `step` `steps`
+ *  times = the increment): the circular arc of the SE(2) logarithm divided by `steps`. */
+struct MotionSplit {
+  Pose2 step;
+  int steps = 1;
+};
+/** Upper bound of MotionSplit::steps (a 100 m increment at 0.5 m steps). */
+constexpr int kMaxMotionSteps = 200;
+/**
+ * Splits `incr` (in the previous robot frame, m / rad) into the fewest equal sub-steps whose
+ * translation is at most max_d and rotation at most max_a (each limit ignored when <= 0),
+ * at most kMaxMotionSteps; one step (the increment itself) when it is within both.
+ */
+MotionSplit splitIncrement(const Pose2& incr, double max_d, double max_a);
 
 /** Names of the initial-pose fields in the messages of Localizer::checkInitialPose(). */
 struct InitialPoseFields {

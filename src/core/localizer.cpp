@@ -78,16 +78,9 @@ mrpt::math::CMatrixDouble33 odometryCovariance(const Pose2& d, const LocalizerPa
   const double r2 = wrapAngle(d.yaw - r1);
   auto nearer = [](double a) { return std::min(std::abs(wrapAngle(a)), std::abs(wrapAngle(a - M_PI))); };
   const double r1n = nearer(r1), r2n = nearer(r2);
-  // amcl's variances are alpha x motion^2: right for increments of one update, but one
-  // increment of n updates' motion would get n^2 times the variance of one update where n
-  // independent updates give n times. Beyond odom_noise_ref_d / _a the square becomes
-  // ref x motion: linear growth, as for independent errors over successive stretches of
-  // length ref (a random walk), continuous at ref. Below ref nothing changes.
-  auto sq = [](double m, double ref) { return ref > 0.0 && m > ref ? m * ref : m * m; };
-  const double qt = sq(t, P.odom_noise_ref_d), q1 = sq(r1n, P.odom_noise_ref_a), q2 = sq(r2n, P.odom_noise_ref_a);
-  const double v_r1 = P.odom_alpha1 * q1 + P.odom_alpha2 * qt;
-  const double v_t = P.odom_alpha3 * qt + P.odom_alpha4 * (q1 + q2);
-  const double v_r2 = P.odom_alpha1 * q2 + P.odom_alpha2 * qt;
+  const double v_r1 = P.odom_alpha1 * r1n * r1n + P.odom_alpha2 * t * t;
+  const double v_t = P.odom_alpha3 * t * t + P.odom_alpha4 * (r1n * r1n + r2n * r2n);
+  const double v_r2 = P.odom_alpha1 * r2n * r2n + P.odom_alpha2 * t * t;
   Eigen::Matrix3d J;  // d(x, y, phi) / d(r1, t, r2)
   J << -t * std::sin(r1), std::cos(r1), 0.0, t * std::cos(r1), std::sin(r1), 0.0, 1.0, 0.0, 1.0;
   const Eigen::Matrix3d C = J * Eigen::Vector3d(v_r1, v_t, v_r2).asDiagonal() * J.transpose();
@@ -153,6 +146,43 @@ bool covarianceSqrt(const Eigen::Matrix3d& cov, Eigen::Matrix3d* Z, std::string*
 }
 
 namespace {
+// SE(2) exponential / logarithm: (vx, vy, w) <-> the pose reached by moving on a circular arc
+// (constant velocity twist) for unit time. Used to cut an increment into equal sub-steps.
+Pose2 se2Exp(double vx, double vy, double w) {
+  const double a = std::abs(w) < 1e-9 ? 1.0 - w * w / 6.0 : std::sin(w) / w;
+  const double b = std::abs(w) < 1e-9 ? w / 2.0 : (1.0 - std::cos(w)) / w;
+  return {a * vx - b * vy, b * vx + a * vy, w};
+}
+void se2Log(const Pose2& p, double* vx, double* vy, double* w) {
+  *w = wrapAngle(p.yaw);
+  const double a = std::abs(*w) < 1e-9 ? 1.0 - *w * *w / 6.0 : std::sin(*w) / *w;
+  const double b = std::abs(*w) < 1e-9 ? *w / 2.0 : (1.0 - std::cos(*w)) / *w;
+  const double det = a * a + b * b;  // > 0 for |w| < 2 pi
+  *vx = (a * p.x + b * p.y) / det;
+  *vy = (-b * p.x + a * p.y) / det;
+}
+}  // namespace
+
+MotionSplit splitIncrement(const Pose2& incr, double max_d, double max_a) {
+  double vx, vy, w;
+  se2Log(incr, &vx, &vy, &w);
+  // The arc length bounds each sub-step's chord: arc / n <= max_d.
+  const double t = std::hypot(vx, vy), a = std::abs(w);
+  int n = 1;
+  if (max_d > 0.0 && t > max_d) n = std::max(n, static_cast<int>(std::ceil(t / max_d)));
+  if (max_a > 0.0 && a > max_a) n = std::max(n, static_cast<int>(std::ceil(a / max_a)));
+  n = std::min(n, kMaxMotionSteps);
+  MotionSplit out;
+  out.steps = n;
+  if (n == 1) {
+    out.step = incr;
+    return out;
+  }
+  out.step = se2Exp(vx / n, vy / n, w / n);
+  return out;
+}
+
+namespace {
 // CPoseRandomSampler for a CPosePDFGaussian (MRPT 2.5 CPoseRandomSampler.cpp), drawing from
 // a RandomSource: mean + V sqrt(D) n, n ~ N(0, I_3), cov = V D V^T, phi wrapped. set() is
 // checked: false (and why) when the covariance cannot be factored; the sampler is then unusable.
@@ -172,7 +202,20 @@ class GaussianPoseSampler {
       for (int c = 0; c < 3; ++c) Z_(r, c) = Z(r, c);
     return true;
   }
+  // An increment of `steps` sub-steps (splitIncrement): each drawn from this Gaussian, composed.
+  void setSteps(int steps) { steps_ = std::max(1, steps); }
   mrpt::poses::CPose3D draw(RandomSource& rng) const {
+    if (steps_ == 1) {
+      const Pose2 p = drawOne(rng);
+      return mrpt::poses::CPose3D(p.x, p.y, 0.0, p.yaw, 0.0, 0.0);
+    }
+    Pose2 acc{0.0, 0.0, 0.0};
+    for (int k = 0; k < steps_; ++k) acc = compose(acc, drawOne(rng));
+    return mrpt::poses::CPose3D(acc.x, acc.y, 0.0, wrapAngle(acc.yaw), 0.0, 0.0);
+  }
+
+ private:
+  Pose2 drawOne(RandomSource& rng) const {
     double v[3] = {0.0, 0.0, 0.0};
     for (int i = 0; i < 3; ++i) {
       const double n = rng.normal();
@@ -180,10 +223,9 @@ class GaussianPoseSampler {
     }
     mrpt::poses::CPose2D p(mean_.x + v[0], mean_.y + v[1], mean_.yaw + v[2]);
     p.normalizePhi();
-    return mrpt::poses::CPose3D(p.x(), p.y(), 0.0, p.phi(), 0.0, 0.0);
+    return {p.x(), p.y(), p.phi()};
   }
-
- private:
+  int steps_ = 1;
   Pose2 mean_;
   mrpt::math::CMatrixDouble33 Z_;
 };
@@ -1001,9 +1043,15 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
   const bool with_motion = have_odom_ && !jump;
   try {
     if (with_motion) {
+      // A large increment (sparse scans) is predicted as the sub-steps of at most
+      // odom_noise_step_d / _a it is made of, each with amcl's noise: alpha x motion^2 per
+      // sub-step adds up linearly over the increment, with the lateral spread that heading
+      // noise builds along the way, instead of growing with its square.
+      const MotionSplit split = splitIncrement(incr, P.odom_noise_step_d, P.odom_noise_step_a);
       GaussianPoseSampler motion;
+      motion.setSteps(split.steps);
       std::string why;
-      if (!motion.set(incr, odometryCovariance(incr, P), &why))
+      if (!motion.set(split.step, odometryCovariance(split.step, P), &why))
         return fail("motion model of the odometry increment (" + num(incr.x) + ", " + num(incr.y) + ", " +
                     num(incr.yaw) + "): " + why);
       ess = pf_->step(&motion, opts, I.rng, P.low_variance_resampling);

@@ -720,3 +720,30 @@ TEST(Localizer, ResizeKeepsRecoveryAveragesAndInjectsNothingWhileTracking) {
   EXPECT_EQ(injected, 0);
   EXPECT_EQ(e.state, LocalizerState::Tracking);
 }
+
+// splitIncrement: the sub-steps compose back to the increment (to rounding), each within the
+// limits, and the fewest such: a straight 2.1 m at 0.5 m is 5 steps of 0.42 m; a 1.2 rad turn
+// in place at 0.5 rad is 3 steps of 0.4 rad; an arc takes the larger count; within both limits
+// it is the increment itself, one step; a limit <= 0 is ignored.
+TEST(MotionSplit, ComposesBackWithinTheLimits) {
+  struct Case {
+    Pose2 incr;
+    int steps;
+  };
+  const Case cases[] = {{{2.1, 0.0, 0.0}, 5},        {{0.0, 0.0, 1.2}, 3},   {{0.3, 0.1, 0.2}, 1},
+                        {{-1.6, 0.0, 0.0}, 4},       {{3.0, 1.5, 1.0}, 7},   {{0.0, 0.0, -3.0}, 6}};
+  for (const Case& c : cases) {
+    const MotionSplit s = splitIncrement(c.incr, 0.5, 0.5);
+    EXPECT_EQ(s.steps, c.steps) << c.incr.x << " " << c.incr.y << " " << c.incr.yaw;
+    EXPECT_LE(std::hypot(s.step.x, s.step.y), 0.5 + 1e-12);
+    EXPECT_LE(std::abs(s.step.yaw), 0.5 + 1e-12);
+    Pose2 acc{0.0, 0.0, 0.0};
+    for (int k = 0; k < s.steps; ++k) acc = compose(acc, s.step);
+    EXPECT_NEAR(acc.x, c.incr.x, 1e-9);
+    EXPECT_NEAR(acc.y, c.incr.y, 1e-9);
+    EXPECT_NEAR(std::remainder(acc.yaw - c.incr.yaw, 2 * M_PI), 0.0, 1e-9);
+  }
+  EXPECT_EQ(splitIncrement({2.1, 0.0, 1.2}, 0.0, 0.5).steps, 3);  // translation limit off
+  EXPECT_EQ(splitIncrement({2.1, 0.0, 1.2}, 0.0, 0.0).steps, 1);  // both off
+  EXPECT_EQ(splitIncrement({1e4, 0.0, 0.0}, 0.5, 0.5).steps, kMaxMotionSteps);
+}

@@ -417,9 +417,9 @@ TEST(LocalizerFaults, ResetClockAcceptsOlderStampsKeepingTheFilter) {
 // estimate after the gap is near the truth. The same increment is a jump with the speed
 // limit off (max_odom_speed 0: the fixed limit alone) and after resetClock (no time line:
 // the fixed limits alone): the prediction is skipped and the estimate stays ~3 m behind.
-// (Whether the filter is Tracking right after the gap is not asserted: with the default
-// alphas a 3 m increment spreads the cloud across the aisle by more than the 2.75 m aisle
-// pitch, doc/LOCALIZER.md "Sparse scans".)
+// With the increment predicted as one step of amcl's noise (odom_noise_step_d 0) the
+// heading noise alone spreads the cloud sideways by t x sqrt(alpha2) x t = 4 m, across the
+// 2.75 m aisle pitch; in 0.5 m sub-steps it stays in the aisle and the filter keeps Tracking.
 TEST(LocalizerFaults, SparseScansCarryMotionNotJumps) {
   for (const int mode : {0, 1, 2}) {  // 0: defaults, 1: max_odom_speed 0, 2: resetClock before the gap's scan
     LocalizerParams p = faultParams();
@@ -437,7 +437,11 @@ TEST(LocalizerFaults, SparseScansCarryMotionNotJumps) {
     if (mode == 0) {
       EXPECT_FALSE(e.odom_jump) << e.reason;
       EXPECT_EQ(e.reason, "ok");
-      EXPECT_LT(d.error(e), 1.0);
+      EXPECT_LT(d.error(e), 0.3);
+      LocalizerEstimate after = e;
+      for (int k = 0; k < 20; ++k) after = d.step(loc);
+      EXPECT_EQ(after.state, LocalizerState::Tracking);
+      EXPECT_LT(d.error(after), 0.3);
     } else {
       EXPECT_TRUE(e.odom_jump) << e.reason;
       EXPECT_NE(e.state, LocalizerState::Tracking);
