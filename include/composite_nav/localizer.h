@@ -12,6 +12,10 @@
  *
  * Model, per filter update:
  *  - prediction: amcl's "diff" odometry model (odom_alpha1..4) through MRPT's Thrun model;
+ *    an increment beyond odom_noise_step_d (m) / odom_noise_step_a (rad) is predicted as its
+ *    equal sub-steps (splitIncrement), each drawn with that noise and composed per particle
+ *    (one large increment between sparse scans is as uncertain as the same motion in updates
+ *    of that size, not quadratically more);
  *  - weighting: amcl's likelihood field, p = z_hit N(d; 0, sigma_hit) + z_rand / range_max,
  *    d = distance of a beam end point to the nearest obstacle cell (clamped to
  *    laser_likelihood_max_dist), summed as log-likelihoods over laser_max_beams evenly
@@ -19,6 +23,12 @@
  *    With laser_cube_sum the scan weight is amcl's instead: 1 + sum over the beams of p^3
  *    (the log of it is what update() works with), flat enough that a few beams which disagree
  *    with the map cannot move the estimate along a featureless aisle;
+ *  - progressive correction: when the one-shot weighting would leave an effective sample
+ *    size fraction below temper_ess (a prediction much wider than the likelihood, as after a
+ *    large increment), the likelihood is applied in up to temper_max_stages pieces, each
+ *    keeping half the set effective, with systematic resampling and a regularisation jitter
+ *    in between (LocalizerEstimate::tempering_stages says how many ran); otherwise the update
+ *    is the one-shot one, unchanged;
  *  - resampling: KLD-adaptive sample size (Fox; needs multinomial resampling, MRPT's
  *    pfStandardProposal resamples every update) or a fixed count resampled when the
  *    effective sample size falls below `resample_ess` every `resample_interval` updates;
@@ -38,11 +48,14 @@
  * or a step that fails (a decomposition that does not succeed, a non-finite estimate) leaves
  * the particles, the recovery averages, the time line and the state as they were, and the
  * estimate says why (valid = false, reason). An odometry increment between two consecutive
- * scans beyond max_odom_jump_xy / max_odom_jump_yaw is not motion: the particles are not
+ * scans beyond max(max_odom_jump_xy, max_odom_speed x dt) / max(max_odom_jump_yaw,
+ * max_odom_yaw_rate x dt), dt the time between their stamps (fixed limits only after
+ * resetClock), is not motion: the particles are not
  * moved by it, the cloud is widened by odom_jump_spread_xy / _yaw and the filter leaves
  * Tracking until it has converged again (converged_updates). Cost of one update: at most
  * max_particles x min(laser_max_beams, n) likelihood lookups for the weighting plus as many
- * for the recovery injections; scans of more than kMaxScanBeams beams are refused.
+ * for the recovery injections and as many per progressive-correction stage; scans of more
+ * than kMaxScanBeams beams are refused.
  *
  * Thread safety: not re-entrant; callers serialise all calls (the nodelet uses a mutex).
  * Random numbers: every draw (initialisation, motion samples, KLD / resampling, recovery
@@ -128,6 +141,7 @@ struct LocalizerEstimate {
   double w_slow = 0.0, w_fast = 0.0;  ///< recovery averages
   int injected = 0;              ///< random particles injected on this update
   bool odom_jump = false;        ///< the odometry jumped on this scan: prediction skipped, cloud widened
+  int tempering_stages = 0;      ///< progressive-correction stages of this update (0: one-shot; temper_ess)
 };
 
 /**
@@ -138,6 +152,21 @@ struct LocalizerEstimate {
  * decomposition fails or does not give three finite eigenvalues, or Z is not finite.
  */
 bool covarianceSqrt(const Eigen::Matrix3d& cov, Eigen::Matrix3d* Z, std::string* why);
+
+/** An odometry increment cut into `steps` equal sub-steps `step` (compose `step` `steps`
+ *  times = the increment): the circular arc of the SE(2) logarithm divided by `steps`. */
+struct MotionSplit {
+  Pose2 step;
+  int steps = 1;
+};
+/** Upper bound of MotionSplit::steps (a 100 m increment at 0.5 m steps). */
+constexpr int kMaxMotionSteps = 200;
+/**
+ * Splits `incr` (in the previous robot frame, m / rad) into the fewest equal sub-steps whose
+ * translation is at most max_d and rotation at most max_a (each limit ignored when <= 0),
+ * at most kMaxMotionSteps; one step (the increment itself) when it is within both.
+ */
+MotionSplit splitIncrement(const Pose2& incr, double max_d, double max_a);
 
 /** Names of the initial-pose fields in the messages of Localizer::checkInitialPose(). */
 struct InitialPoseFields {
@@ -237,6 +266,7 @@ class Localizer {
   Pose2 odom_at_update_;         // odometry at the last filter update (re-based at a jump)
   bool have_last_odom_ = false;  // a scan was accepted since the initialisation
   Pose2 last_odom_;              // odometry of the last accepted scan (jump detection)
+  double last_odom_stamp_ = -1e300;  // its stamp (-1e300: no time line, after resetClock)
   bool rejoining_ = false;       // re-converging locally after an odometry jump (full likelihood)
   Pose2 map_to_odom_;
   double last_stamp_ = -1e300;
