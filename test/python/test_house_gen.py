@@ -343,7 +343,7 @@ def test_quick_benchmark_writes_its_tables(tmp_path):
     import cv2
     for kind in ("dry", "wet"):
         plot = cv2.imread(str(tmp_path / ("worst_%s_%d.png" % (kind, family.FIRST_HOUSE))))
-        frame = cv2.imread(str(tmp_path / ("worst_%s_%d_frame.png" % (kind, family.FIRST_HOUSE))))
+        frame = cv2.imread(str(tmp_path / ("worst_%s_%d_frame.jpg" % (kind, family.FIRST_HOUSE))))
         assert plot is not None and plot.shape[0] > 300
         assert frame is not None and frame.shape[:2] == (480, 640) and frame.std() > 5
     assert "worst_dry_%d.png" % family.FIRST_HOUSE in (tmp_path / "family.md").read_text()

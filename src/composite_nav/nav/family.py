@@ -174,7 +174,7 @@ def worst_houses(per: List[Dict], k: int) -> List[Dict]:
 def pictures(rows: List[Dict], per: List[Dict], k: int, out_dir: str) -> List[str]:
     """For the k worst houses (worst_houses): <out>/worst_<kind>_<house>.png, the three modes'
     trajectories (ground truth) and lateral deviations along the aisle, and
-    <out>/worst_<kind>_<house>_frame.png, the camera frame at the fused run's largest
+    <out>/worst_<kind>_<house>_frame.jpg, the camera frame at the fused run's largest
     deviation (rendered at that ground-truth pose after 1 s of auto-exposure settling), with
     what the vision made of it. Runs without a trace are skipped. Returns the paths written."""
     import cv2
@@ -239,9 +239,9 @@ def pictures(rows: List[Dict], per: List[Dict], k: int, out_dir: str) -> List[st
         for j, t in enumerate(txt):
             cv2.putText(img, t, (8, 20 + 20 * j), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 3, cv2.LINE_AA)
             cv2.putText(img, t, (8, 20 + 20 * j), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
-        fpath = os.path.join(out_dir, "worst_%s_%d_frame.png" % (kind, house))
-        cv2.imwrite(fpath + ".tmp.png", img)
-        os.replace(fpath + ".tmp.png", fpath)
+        fpath = os.path.join(out_dir, "worst_%s_%d_frame.jpg" % (kind, house))
+        cv2.imwrite(fpath + ".tmp.jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 85])
+        os.replace(fpath + ".tmp.jpg", fpath)
         paths.append(fpath)
     return paths
 
