@@ -390,7 +390,15 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   int kernel = P.blur_kernel > 1 ? P.blur_kernel / dec : 0;
   if (kernel > 1 && kernel % 2 == 0) ++kernel;
   if (kernel > 1) cv::GaussianBlur(roi_gamma_, blurred_, cv::Size(kernel, kernel), 0);
-  cv::Canny(kernel > 1 ? blurred_ : roi_gamma_, edges_, P.canny_low, P.canny_high);
+  // Canny's thresholds are grey-level gradients per pixel. A shrunk pixel is d px wide, so
+  // the same slope across the image gives d times the gradient there: soft features (a
+  // puddle's reflection, glare shading, the moire of a shrunk wire mesh) that stay below the
+  // thresholds at full resolution crossed them at half resolution and became long steep
+  // segments, which took the edge hypotheses from the true boundary (simulator frames:
+  // yaw 10-14 deg off on 22 of 120 strong-light frames, lateral offset 50 cm off on 27 of
+  // 120 waterlogged ones, doc/VISION.md). Scaling the thresholds by d keeps the slopes that
+  // pass what they are at full resolution.
+  cv::Canny(kernel > 1 ? blurred_ : roi_gamma_, edges_, P.canny_low * dec, P.canny_high * dec);
   r.timings.canny = msSince(t0);
 
   // --- Hough, edges, geometry, reliability: first in the bands of the last frame's edges
@@ -489,7 +497,8 @@ void VisionPipeline::analyse(const cv::Mat& edge_map, const cv::Mat& roi, Vision
   // Distinct edge hypotheses per side, most extreme first (index 0 = the paper's choice).
   auto hypotheses = [&](const std::vector<Seg>& side) {
     std::vector<EdgeFit> hyp;
-    const size_t k_max = P.edge_pairing ? static_cast<size_t>(P.edge_candidates) : 1;
+    const size_t k_max =
+        P.edge_pairing ? static_cast<size_t>(P.edge_candidates) * static_cast<size_t>(dec * dec) : 1;
     for (size_t k = 0; k < side.size() && hyp.size() < k_max; ++k) {
       bool dup = false;
       for (const EdgeFit& e : hyp) {

@@ -732,3 +732,46 @@ TEST(VisionLevers, PaperPresetSearchesTheWholeRoiAtFullResolution) {
     EXPECT_FALSE(r.band_search);
   }
 }
+
+TEST(VisionLevers, DecimatedSearchIsNotFooledByAnAliasedCageMesh) {
+  // Both cage faces carry a fine wire mesh (vertical wires every 2.5 cm, horizontal every
+  // 5 cm, 3 mm thick: the simulator's cage fronts), rendered antialiased (4 x 4 rays a
+  // pixel), without and with the sun patch over the left edge. At 2-5 px a pitch, a mesh
+  // shrunk by an area mean aliases into moire stripes whose edges form long segments
+  // steeper than the true boundaries; the decimated search must take the true boundaries
+  // all the same, as the full-resolution search does. Known answer: the true edges by
+  // construction. Stated tolerances: the full-resolution search within its usual 6 px of
+  // them (blur, Hough quantisation), the refined edges within 2 px and the yaw within
+  // 0.3 deg of the truth.
+  CameraModel cam;
+  VisionParams p = leversOff();
+  p.decimation = 2;
+  const double poses[][2] = {{-0.2, -5.0}, {0.0, 0.0}, {0.2, 4.0}, {0.1, -2.0}, {-0.1, 3.0}, {0.15, 0.0}};
+  int k = 0;
+  for (const auto& pose : poses)
+    for (double glare : {0.0, 0.8}) {
+      SyntheticAisle a;
+      a.robot_y = pose[0];
+      a.robot_yaw = pose[1] * kDeg;
+      a.glare = glare;
+      a.cage_grey = 40;
+      a.mesh_spacing = 0.025;
+      a.supersample = 4;
+      a.seed = static_cast<unsigned>(++k);
+      const cv::Mat img = renderSyntheticAisle(cam, a);
+      VisionPipeline full(leversOff(), cam), fast(p, cam);
+      const VisionResult rf = full.process(img), rd = fast.process(img);
+      SCOPED_TRACE("y " + std::to_string(a.robot_y) + " yaw " + std::to_string(pose[1]) + " glare " +
+                   std::to_string(glare));
+      ASSERT_TRUE(rf.valid) << rf.reason;
+      ASSERT_TRUE(rd.valid) << rd.reason;
+      const cv::Vec4d tl = trueEdge(cam, a, true), tr = trueEdge(cam, a, false);
+      EXPECT_LT(edgeGap(rf.left_edge, tl), 6.0);
+      EXPECT_LT(edgeGap(rf.right_edge, tr), 6.0);
+      EXPECT_NEAR(rf.yaw_line / kDeg, pose[1], 0.3);
+      EXPECT_EQ(rd.refined_edges, 2);
+      EXPECT_LT(edgeGap(rd.left_edge, tl), 2.0);
+      EXPECT_LT(edgeGap(rd.right_edge, tr), 2.0);
+      EXPECT_NEAR(rd.yaw_line / kDeg, pose[1], 0.3);
+    }
+}

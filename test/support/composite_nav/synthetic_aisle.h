@@ -28,6 +28,16 @@ struct SyntheticAisle {
   double noise_sigma = 4.0; ///< grey levels of Gaussian noise
   double glare = 0.0;       ///< 0..1: strength of a saturating sun patch over the left edge
   unsigned seed = 1;
+  /// Fine wire mesh on both cage faces instead of the coarse bars: vertical wires every
+  /// mesh_spacing m, horizontal ones every 2 x mesh_spacing, mesh_wire m thick, grey
+  /// mesh_grey; below mesh_base m a plain strip (cage_grey + 20). 0 = off (the coarse bars).
+  double mesh_spacing = 0.0;
+  double mesh_wire = 0.003;
+  int mesh_grey = 120;
+  double mesh_base = 0.15;
+  /// Rays per pixel along each axis, averaged (an antialiased render of fine detail, as a
+  /// real lens integrates it); 1 = one ray through the pixel centre.
+  int supersample = 1;
 };
 
 /** Renders a BGR image of camera.width x camera.height. */
