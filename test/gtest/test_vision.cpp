@@ -528,6 +528,11 @@ double edgeGap(const cv::Vec4f& a, const cv::Vec4d& b) {
   return g;
 }
 double edgeGap(const cv::Vec4f& a, const cv::Vec4f& b) { return edgeGap(a, cv::Vec4d(b[0], b[1], b[2], b[3])); }
+// Distance of p from the infinite line through a and b, px.
+double pointToLine(const cv::Point2d& p, const cv::Point2d& a, const cv::Point2d& b) {
+  const cv::Point2d d = b - a;
+  return std::abs(d.x * (p.y - a.y) - d.y * (p.x - a.x)) / std::hypot(d.x, d.y);
+}
 
 VisionParams leversOff() {
   VisionParams p;
@@ -774,4 +779,56 @@ TEST(VisionLevers, DecimatedSearchIsNotFooledByAnAliasedCageMesh) {
       EXPECT_LT(edgeGap(rd.right_edge, tr), 2.0);
       EXPECT_NEAR(rd.yaw_line / kDeg, pose[1], 0.3);
     }
+}
+
+TEST(VisionLevers, DecimatedSearchIgnoresSlopesTheFullSearchIgnores) {
+  // A soft bright streak on the floor (a lamp's reflection in a puddle): a Gaussian ridge
+  // of 70 grey levels and sigma 4 px along a steep image line between the edges (rows
+  // 280-480, a segment long enough for Hough), gamma off
+  // so that the gradients are known by construction. At full resolution, after the 5 x 5
+  // blur (sigma 1.1 px), its steepest Sobel response is about 8 x 70 / (4.15 sqrt(e)) = 82
+  // (L1 norm up to ~90 at this slope), below canny_high = 120: Canny seeds no edge on it. On
+  // the ROI shrunk 2 times the same ridge is 2 px wide and its Sobel response about 156:
+  // with unscaled thresholds it became a long steep Hough segment, the most extreme left
+  // hypothesis. The decimated search must see no more of it than the full search does, and
+  // keep the true edges (within 2 px).
+  CameraModel cam;
+  SyntheticAisle a;
+  a.robot_y = 0.0;
+  cv::Mat img = renderSyntheticAisle(cam, a);
+  const cv::Point2d p0(300, 470), p1(330, 200);
+  const double amp = 70, sigma = 4;
+  // Rows 280-480, faded in over the first 60 rows (1 grey level a row: no edge of its own).
+  for (int v = 280; v < img.rows; ++v)
+    for (int u = 0; u < img.cols; ++u) {
+      const double d = pointToLine(cv::Point2d(u, v), p0, p1);
+      const double fade = std::min(1.0, (v - 280) / 60.0);
+      const int add = static_cast<int>(std::lround(fade * amp * std::exp(-0.5 * d * d / (sigma * sigma))));
+      cv::Vec3b& px = img.at<cv::Vec3b>(v, u);
+      for (int c = 0; c < 3; ++c) px[c] = cv::saturate_cast<uchar>(px[c] + add);
+    }
+  VisionParams full = leversOff();
+  full.gamma_enabled = false;
+  VisionParams fast = full;
+  fast.decimation = 2;
+  auto onRidge = [&](const VisionResult& r) {
+    int n = 0;
+    for (const cv::Vec4f& s : r.segments)
+      n += pointToLine(cv::Point2d(s[0], s[1]), p0, p1) < 3 * sigma && pointToLine(cv::Point2d(s[2], s[3]), p0, p1) < 3 * sigma;
+    return n;
+  };
+  const VisionResult rf = VisionPipeline(full, cam).process(img), rd = VisionPipeline(fast, cam).process(img);
+  ASSERT_TRUE(rf.valid) << rf.reason;
+  ASSERT_TRUE(rd.valid) << rd.reason;
+  auto list = [](const VisionResult& r) {
+    std::string out;
+    for (const cv::Vec4f& s : r.segments)
+      out += " (" + std::to_string(s[0]) + "," + std::to_string(s[1]) + ")-(" + std::to_string(s[2]) + "," +
+             std::to_string(s[3]) + ")";
+    return out;
+  };
+  EXPECT_EQ(onRidge(rf), 0) << list(rf);
+  EXPECT_EQ(onRidge(rd), 0) << list(rd);
+  EXPECT_LT(edgeGap(rd.left_edge, trueEdge(cam, a, true)), 2.0);
+  EXPECT_LT(edgeGap(rd.right_edge, trueEdge(cam, a, false)), 2.0);
 }
