@@ -179,8 +179,19 @@ EdgeFit refineEdge(const cv::Mat& roi, const cv::Point2d& off, const cv::Vec4f& 
   for (const auto& p : kept)
     if (dist(p) <= 1.5) in.push_back(p);
   if (in.size() < 8) return fit;
+  // A boundary steps along its whole length: when the inliers cover less than half of the
+  // coarse edge's rows, they are a local feature next to it (under strong light: a glare
+  // rim or a shadow in the cage's base, 10-14 deg off the boundary in closed loop), and the
+  // coarse fit is kept instead.
+  if (2 * in.size() < rows.size()) return fit;
   if (in.size() < kept.size()) cv::fitLine(in, l, cv::DIST_L2, 0, 0.01, 0.01);
   if (std::abs(l[1]) < 1e-6) return fit;  // horizontal: cannot be an aisle edge
+  // The refined line must stay within the search window of the coarse one at both ends.
+  for (const cv::Point2d& e : {a, b}) {
+    const double c_fit = steep ? l[2] + (e.y - l[3]) * l[0] / l[1] : l[3] + (e.x - l[2]) * l[1] / l[0];
+    if (std::abs(l[0]) < 1e-6 && !steep) return fit;
+    if (std::abs(c_fit - (steep ? e.x : e.y)) > w + 1) return fit;
+  }
   // The residual is taken over every supported point, not only the inliers: it is the
   // reliability's fit cue, and trimming would cap it at the 1.5 px cut.
   double vmin = 1e18, vmax = -1e18, ss = 0;
