@@ -7,10 +7,10 @@
 //
 // Usage: bench_vision compare [frames=300] [--only CONFIG] [sim_dir ...]
 // The speed levers against the pipeline without them, in the same run on the same frames:
-// the improved variant with both levers on ("levers_on": decimation 2, track_band_px 24, the
-// shipped default), the same with both off ("levers_off": the full-resolution whole-ROI
-// search, the baseline of the ratios), the paper preset, and each lever alone (decimation2,
-// band24). The frames are processed in order as a sequence (the band search
+// the improved variant with both levers on ("levers_on": decimation 2, track_band_px 24), the
+// same with both off ("levers_off": the full-resolution whole-ROI search, the shipped
+// default and the baseline of the ratios), the paper preset, and each lever alone
+// (decimation2, band24). The frames are processed in order as a sequence (the band search
 // carries state), each frame by every configuration in turn (rotating who goes first), so
 // machine load hits them alike. Frame sets: 20 synthetic renders (poses stepping across the
 // aisle, known answer), then each sim_dir written by test/bench/sim_frames.py (simulator
@@ -134,7 +134,7 @@ int compare(int n, const std::vector<std::string>& dirs, const std::string& only
     base.expected_width = fs.expected_width;
     base.nav_line = fs.nav_line;
     // levers_off: the improved variant with both levers off (the full-resolution whole-ROI
-    // search, the baseline); levers_on: both on, as shipped.
+    // search, as shipped, the baseline); levers_on: both on.
     VisionParams off = visionPreset(Variant::Improved, base);
     off.decimation = 1;
     off.track_band_px = 0;
