@@ -164,9 +164,12 @@ class VisionPipeline {
    *
    * Speed levers (vision.def, group "speed"; both off in the paper preset):
    * - decimation d > 1: gamma, Canny and Hough run on the ROI shrunk d times (area mean),
-   *   with Hough's votes, minimum length and gap divided by d, the blur kernel by d; the two
-   *   chosen edges are then refined on the full-resolution grey ROI (refined_edges), and the
-   *   bird's-eye view is sampled from the shrunk gamma-corrected ROI.
+   *   with Canny's thresholds multiplied by d (the same grey-level slope per full-resolution
+   *   px), Hough's votes, minimum length and gap divided by d, the blur kernel by d, and
+   *   d^2 x edge_candidates hypotheses per side for the pairing; the two chosen edges are
+   *   then refined on the full-resolution grey ROI (refined_edges; an edge whose refinement
+   *   is supported on less than half of its rows stays as found), and the bird's-eye view
+   *   is sampled from the shrunk gamma-corrected ROI.
    * - track_band_px > 0: state across frames. After a valid frame, the next one's Hough
    *   sees only the edge pixels within that distance of the two edges; when that gives no
    *   valid result, the whole ROI is searched on the same frame (band_search, tracked).

@@ -180,16 +180,15 @@ EdgeFit refineEdge(const cv::Mat& roi, const cv::Point2d& off, const cv::Vec4f& 
     if (dist(p) <= 1.5) in.push_back(p);
   if (in.size() < 8) return fit;
   // A boundary steps along its whole length: when the inliers cover less than half of the
-  // coarse edge's rows, they are a local feature next to it (under strong light: a glare
-  // rim or a shadow in the cage's base, 10-14 deg off the boundary in closed loop), and the
-  // coarse fit is kept instead.
+  // coarse edge's rows, they are a short local feature next to it (seen in closed loop under
+  // strong light: fits 6-14 deg off the boundary), and the coarse fit is kept instead.
   if (2 * in.size() < rows.size()) return fit;
   if (in.size() < kept.size()) cv::fitLine(in, l, cv::DIST_L2, 0, 0.01, 0.01);
   if (std::abs(l[1]) < 1e-6) return fit;  // horizontal: cannot be an aisle edge
   // The refined line must stay within the search window of the coarse one at both ends.
+  if (!steep && std::abs(l[0]) < 1e-6) return fit;
   for (const cv::Point2d& e : {a, b}) {
     const double c_fit = steep ? l[2] + (e.y - l[3]) * l[0] / l[1] : l[3] + (e.x - l[2]) * l[1] / l[0];
-    if (std::abs(l[0]) < 1e-6 && !steep) return fit;
     if (std::abs(c_fit - (steep ? e.x : e.y)) > w + 1) return fit;
   }
   // The residual is taken over every supported point, not only the inliers: it is the
@@ -403,12 +402,11 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   if (kernel > 1) cv::GaussianBlur(roi_gamma_, blurred_, cv::Size(kernel, kernel), 0);
   // Canny's thresholds are grey-level gradients per pixel. A shrunk pixel is d px wide, so
   // the same slope across the image gives d times the gradient there: soft features (a
-  // puddle's reflection, glare shading, the moire of a shrunk wire mesh) that stay below the
-  // thresholds at full resolution crossed them at half resolution and became long steep
-  // segments, which took the edge hypotheses from the true boundary (simulator frames:
-  // yaw 10-14 deg off on 22 of 120 strong-light frames, lateral offset 50 cm off on 27 of
-  // 120 waterlogged ones, doc/VISION.md). Scaling the thresholds by d keeps the slopes that
-  // pass what they are at full resolution.
+  // puddle's reflection on a wet floor) that stay below the thresholds at full resolution
+  // crossed them at half resolution and became long steep segments that were paired as an
+  // edge (simulator frames: lateral offset 50 cm off on 27 of 120 waterlogged frames,
+  // doc/VISION.md). Scaling the thresholds by d keeps the slopes that pass what they are at
+  // full resolution.
   cv::Canny(kernel > 1 ? blurred_ : roi_gamma_, edges_, P.canny_low * dec, P.canny_high * dec);
   r.timings.canny = msSince(t0);
 
@@ -508,6 +506,12 @@ void VisionPipeline::analyse(const cv::Mat& edge_map, const cv::Mat& roi, Vision
   // Distinct edge hypotheses per side, most extreme first (index 0 = the paper's choice).
   auto hypotheses = [&](const std::vector<Seg>& side) {
     std::vector<EdgeFit> hyp;
+    // The decimated search looks d^2 times as deep (the pixel ratio): a cage's wire mesh
+    // shrunk by the area mean aliases into stripes whose segments are often steeper than the
+    // true boundary. Under strong light they filled the first edge_candidates places, no
+    // consistent pair was left and the pairing fell back to a stripe (simulator frames: yaw
+    // 10-14 deg off on 22 of 120 strong-light frames; none with 12 or more places). The rule
+    // is unchanged: the most extreme consistent pair wins, and the stripes pair with nothing.
     const size_t k_max =
         P.edge_pairing ? static_cast<size_t>(P.edge_candidates) * static_cast<size_t>(dec * dec) : 1;
     for (size_t k = 0; k < side.size() && hyp.size() < k_max; ++k) {
