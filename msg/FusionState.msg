@@ -36,6 +36,8 @@ uint8 phase
 int32 leg                       # index of the leg being driven (expanded route)
 float64 along                   # m along the leg
 float64 lateral_laser           # laser pose's signed distance from the leg's path (+ left), m; NaN if none
+float64 lateral_vision          # vision's offset from the navigation line it steers by (+ left), m; NaN if none
+float64 laser_excess_std        # laser's extra std from its disagreement with the vision (laser_consistency_check), m
 bool on_aisle                   # the leg is an aisle (the fused line below is the aisle's navigation line)
 float64 remaining               # m left on the leg's path
 float64 heading_error           # robot heading relative to the path direction from the fused yaw and lateral, rad

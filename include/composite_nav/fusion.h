@@ -52,6 +52,9 @@ struct FusedYaw {
   bool vision_fresh = false;
   bool laser_fresh = false;
   Source dominant = Source::None;
+  /// m, sqrt of the laser's excess variance from its disagreement with the vision
+  /// (laserExcessVariance, navigation.h); 0 when the two agree or the check is off.
+  double laser_excess_std = 0.0;
 };
 
 /**

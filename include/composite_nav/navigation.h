@@ -85,6 +85,8 @@ struct NavOutput {
   double along = 0;      ///< m along the current leg (from the laser pose)
   double yaw_vision = 0, yaw_laser = 0, yaw_fused = 0, lateral_fused = 0;
   double lateral_laser = NAN;  ///< m, the laser pose's signed distance from the current path (+ left); NaN without a laser sample
+  double lateral_vision = NAN;  ///< m, the vision's offset from the navigation line it steers by (+ left); NaN without a vision sample
+  double laser_excess_std = 0;  ///< m, the laser's excess std from its disagreement with the vision (laserExcessVariance)
   /// rad, the robot's heading relative to the path's direction implied by the fused yaw and
   /// lateral offset (yaw_fused + atan2(-lateral_fused, lookahead)); 0 when not fused_valid.
   double heading_error = 0;
@@ -215,6 +217,18 @@ double laserReliabilityPaper(const LaserInput& l, const NavigationParams& p);
  * when one edge is picked wrong by the width's error. Frame-free (widths only).
  */
 double visionLateralVariance(double measured_width, double leg_width, const NavigationParams& p);
+
+/**
+ * The laser's excess variance from its disagreement with the vision, m^2 (>= 0): with
+ * laser_consistency_check (improved model, precision_weighting, vision_width_check, no
+ * noise_estimation) and both samples carrying a lateral offset (m, + left of the same
+ * navigation line) and a finite positive precision (1/m^2) and reliability,
+ * max(0, d^2 - k^2 (V_v + V_l)) with d the lateral disagreement, k = consistency_sigmas and
+ * V = 1 / (reliability x precision) each source's variance as the fusion weighs it; 0
+ * otherwise. The fusion adds it to the laser's variance: within k sigmas nothing changes,
+ * beyond, the laser's share falls as 1/d^2 and the vision keeps the line.
+ */
+double laserExcessVariance(const YawSample& vision, const YawSample& laser, const NavigationParams& p);
 
 /**
  * The improved laser reliability: the pose's standard deviation across `path` (what line

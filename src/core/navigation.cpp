@@ -176,7 +176,14 @@ FusedYaw YawFusion::step(const YawSample& vision_in, const YawSample& laser_in, 
       }
     }
   }
+  // The laser's precision pays for a disagreement with the vision that neither explains.
+  double excess = 0.0;
+  if (p.mode == FusionMode::Fusion && fresh(v) && fresh(l)) {
+    excess = laserExcessVariance(v, l, p);
+    if (excess > 0) l.precision = 1.0 / (1.0 / l.precision + l.reliability * excess);
+  }
   FusedYaw f = fuseYaw(v, l, now, fp);
+  f.laser_excess_std = std::sqrt(excess);
   // History gate: the pairwise gate above needs a second source to disagree with. With one
   // source left (mixed_house's waterlogged aisle: the laser lost, the vision alone) a wrong
   // edge pick reads 0.3 rad off on every other frame while odometry says the robot has not
@@ -362,6 +369,25 @@ double visionLateralVariance(double measured_width, double leg_width, const Navi
   return var;
 }
 
+double laserExcessVariance(const YawSample& v, const YawSample& l, const NavigationParams& p) {
+  if (!p.laser_consistency_check || !p.vision_width_check || !p.precision_weighting || noiseEstimationActive(p) ||
+      p.reliability_model == VisionReliabilityModel::Paper)
+    return 0.0;
+  auto variance = [](const YawSample& s) {
+    const double q = s.reliability * s.precision;
+    return (std::isfinite(q) && q > 0) ? 1.0 / q : NAN;
+  };
+  const double var_v = variance(v), var_l = variance(l), d = l.lateral - v.lateral;
+  if (!std::isfinite(var_v) || !std::isfinite(var_l) || !std::isfinite(d)) return 0.0;
+  // Why the disagreement is laid on the laser: two sources cannot say which of them is
+  // wrong, but the vision's variance already holds the evidence of its own errors (a wrong
+  // edge pick shows as a wrong width, visionLateralVariance), and a disagreement it explains
+  // stays inside the k-sigma allowance. A particle filter converged on a wrong pose keeps
+  // its tight covariance: nothing but the other sensor shows that error.
+  const double k = p.consistency_sigmas;
+  return std::max(0.0, d * d - k * k * (var_v + var_l));
+}
+
 // Rule: the vision sample is the latest observation's yaw and offset of the navigation line
 // that `seen` (the aisle in view, or null) prescribes, rated by the selected model. Its
 // precision enters only when the laser's does too (improved model), else eq. 13 mixes by
@@ -478,6 +504,7 @@ NavOutput Navigator::step(double now, double dt) {
   out.approach = approach != nullptr;
   const YawSample vs = visionSample(in_aisle ? &leg : approach);
   out.yaw_vision = vs.yaw;
+  if (vs.valid) out.lateral_vision = vs.lateral;
 
   // 4. The fusion of what this place allows.
   NavigationParams fp = P;
@@ -493,6 +520,7 @@ NavOutput Navigator::step(double now, double dt) {
   out.weight_laser = f.weight_laser;
   out.share_vision = f.share_vision;
   out.share_vision_lateral = f.share_vision_lateral;
+  out.laser_excess_std = f.laser_excess_std;
   if (noiseEstimationActive(P)) {
     const SourceVariance sv = fusion_.noise().vision(), sl = fusion_.noise().laser();
     out.std_vision_yaw = std::sqrt(sv.yaw);

@@ -414,6 +414,8 @@ class FusionNodelet : public nodelet::Nodelet {
     st->leg = out.leg;
     st->along = out.along;
     st->lateral_laser = out.lateral_laser;
+    st->lateral_vision = out.lateral_vision;
+    st->laser_excess_std = out.laser_excess_std;
     st->on_aisle = out.on_aisle;
     st->remaining = out.remaining;
     st->heading_error = out.heading_error;

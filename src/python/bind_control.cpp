@@ -95,6 +95,8 @@ void bindControl(py::module_& m) {
       .def_readonly("yaw_fused", &NavOutput::yaw_fused)
       .def_readonly("lateral_fused", &NavOutput::lateral_fused)
       .def_readonly("lateral_laser", &NavOutput::lateral_laser)
+      .def_readonly("lateral_vision", &NavOutput::lateral_vision)
+      .def_readonly("laser_excess_std", &NavOutput::laser_excess_std)
       .def_readonly("heading_error", &NavOutput::heading_error)
       .def_readonly("on_aisle", &NavOutput::on_aisle)
       .def_readonly("remaining", &NavOutput::remaining)

@@ -214,7 +214,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("weight_laser", &FusedYaw::weight_laser)
       .def_readonly("vision_fresh", &FusedYaw::vision_fresh)
       .def_readonly("laser_fresh", &FusedYaw::laser_fresh)
-      .def_readonly("dominant", &FusedYaw::dominant);
+      .def_readonly("dominant", &FusedYaw::dominant)
+      .def_readonly("laser_excess_std", &FusedYaw::laser_excess_std);
   m.def("fuse_eq13", &fuseEq13);
   m.def("fuse_yaw", &fuseYaw, py::arg("vision"), py::arg("laser"), py::arg("now"), py::arg("params"));
 

@@ -151,11 +151,11 @@ struct StepLog {
 // `noise_change(t, &vision, &laser)` may change the models during the run.
 template <class Change>
 std::vector<StepLog> runStreams(NavigationParams p, SourceModel vm, SourceModel lm, double duration, unsigned seed,
-                                Change noise_change) {
+                                Change noise_change, bool noise_estimation = true) {
   std::mt19937 rng(seed);
   std::normal_distribution<double> n01(0.0, 1.0);
   p.mode = FusionMode::Fusion;
-  p.noise_estimation = true;  // experimental, off by default
+  p.noise_estimation = noise_estimation;  // experimental, off by default
   const double L = p.lookahead, v = 0.4, dt = 0.05;
   Truth tr;
   tr.y = 0.03;
@@ -263,9 +263,10 @@ TEST(NoiseEstimation, ASourceWhoseNoiseDoublesLosesWeightWithinASecond) {
   }
 }
 
-// Not met yet, so disabled: the estimator takes the drifting laser's share down to ~8-10 % on
-// average over the second half, but single steps reach 0.3-0.4 (estimates from ~0.5 s of
-// samples are noisy), and the fixed weights of the default model give 11 %.
+// Not met by the online estimator, so disabled: it takes the drifting laser's share down to
+// ~8-10 % on average over the second half, but single steps reach 0.3-0.4 (estimates from
+// ~0.5 s of samples are noisy). The default model meets it with laser_consistency_check
+// (Consistency.AConfidentlyWrongLaserIsOutweighedByAConsistentVision).
 TEST(NoiseEstimation, DISABLED_AConfidentlyWrongLaserIsOutweighedByAConsistentVision) {
   // The laser pose slides sideways 0.3 m over 5 m of travel with its heading right and a
   // tight covariance (3 mm noise, the prior of a 2 cm std, reliability 1); the vision has
@@ -295,6 +296,95 @@ TEST(NoiseEstimation, DISABLED_AConfidentlyWrongLaserIsOutweighedByAConsistentVi
     EXPECT_LE(max_laser_share, 0.05) << "seed " << seed;
     EXPECT_LT(err_lat / n, 0.01) << "seed " << seed;
     EXPECT_LT(err_yaw / n, 0.01) << "seed " << seed;
+  }
+}
+
+// ---- The laser's consistency with the vision (laser_consistency_check, default on) ----------
+TEST(Consistency, TheExcessVarianceByConstruction) {
+  NavigationParams p = navigationPreset(Variant::Improved);
+  YawSample v, l;
+  v.valid = l.valid = true;
+  v.reliability = 0.5;
+  v.precision = 1.0 / (0.005 * 0.005);  // V_v = 2 x 25e-6 = 5e-5 m^2
+  l.reliability = 1.0;
+  l.precision = 1.0 / (0.02 * 0.02);    // V_l = 4e-4 m^2
+  const double allowance = 9.0 * (5e-5 + 4e-4);  // k = 3: (6.36 cm)^2
+  v.lateral = 0.01;
+  l.lateral = 0.01 + 0.06;  // within 3 sigmas
+  EXPECT_EQ(laserExcessVariance(v, l, p), 0.0);
+  l.lateral = 0.01 - 0.15;  // beyond: d^2 - k^2 (V_v + V_l), whichever side
+  EXPECT_NEAR(laserExcessVariance(v, l, p), 0.15 * 0.15 - allowance, 1e-12);
+  p.consistency_sigmas = 5.0;
+  EXPECT_NEAR(laserExcessVariance(v, l, p), 0.15 * 0.15 - 25.0 * (5e-5 + 4e-4), 1e-12);
+  // A vision whose width shows a wrong edge carries that error in its variance: the same
+  // disagreement is explained and costs the laser nothing.
+  p.consistency_sigmas = 3.0;
+  v.precision = 1.0 / visionLateralVariance(1.25 + 0.15 / (2.0 / 3.0), 1.25, p);
+  EXPECT_EQ(laserExcessVariance(v, l, p), 0.0);
+  // Off, or without what the check needs: nothing.
+  v.precision = 1.0 / (0.005 * 0.005);
+  NavigationParams q = p;
+  q.laser_consistency_check = false;
+  EXPECT_EQ(laserExcessVariance(v, l, q), 0.0);
+  q = p;
+  q.vision_width_check = false;  // the vision's variance would hold no evidence of its own
+  EXPECT_EQ(laserExcessVariance(v, l, q), 0.0);
+  q = navigationPreset(Variant::Paper);
+  EXPECT_EQ(laserExcessVariance(v, l, q), 0.0);
+  YawSample u = l;
+  u.precision = NAN;
+  EXPECT_EQ(laserExcessVariance(v, u, p), 0.0);
+  u = l;
+  u.reliability = 0.0;
+  EXPECT_EQ(laserExcessVariance(v, u, p), 0.0);
+}
+
+// The target of the self-calibrating fusion, met by the default model: the laser pose slides
+// sideways 0.3 m over 5 m of travel with its heading right and a tight covariance (3 mm
+// noise, the prior of a 2 cm std, reliability 1); the vision has 1 cm / 10 mrad of noise and
+// reliability 0.5. Over the second half (laser off by 0.15-0.3 m) the laser's share stays
+// within 5 % at every step and the fused offset and yaw within 1 cm / 10 mrad of the truth on
+// average. Without the check the fixed weights give the laser 11 % and the test fails.
+struct DriftOutcome {
+  double max_laser_share = 0, err_lat = 0, err_yaw = 0;
+};
+DriftOutcome driftingLaser(const NavigationParams& p, unsigned seed) {
+  SourceModel vm, lm;
+  vm.reliability = 0.5;
+  lm.reliability = 1.0;
+  lm.std_yaw = 0.003;
+  lm.std_lat = 0.003;
+  lm.prior_std_lat = 0.02;
+  lm.rate = 10.0;
+  lm.drift_per_m = 0.3 / 5.0;
+  const auto log =
+      runStreams(p, vm, lm, 5.0 / 0.4, seed, [](double, SourceModel*, SourceModel*) {}, p.noise_estimation);
+  DriftOutcome o;
+  int n = 0;
+  for (const auto& e : log) {
+    if (e.t < 0.5 * 5.0 / 0.4) continue;
+    o.max_laser_share = std::max(o.max_laser_share, e.laser_gated ? 0.0 : 1.0 - e.share_vision);
+    o.err_lat += std::abs(e.fused_lat - e.true_lat);
+    o.err_yaw += std::abs(wrapAngle(e.fused_yaw - e.true_yaw));
+    ++n;
+  }
+  o.err_lat /= n;
+  o.err_yaw /= n;
+  return o;
+}
+
+TEST(Consistency, AConfidentlyWrongLaserIsOutweighedByAConsistentVision) {
+  const NavigationParams p = navigationPreset(Variant::Improved);
+  ASSERT_TRUE(p.laser_consistency_check);
+  ASSERT_FALSE(p.noise_estimation);
+  NavigationParams off = p;
+  off.laser_consistency_check = false;
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const DriftOutcome o = driftingLaser(p, seed);
+    EXPECT_LE(o.max_laser_share, 0.05) << "seed " << seed;
+    EXPECT_LT(o.err_lat, 0.01) << "seed " << seed;
+    EXPECT_LT(o.err_yaw, 0.01) << "seed " << seed;
+    EXPECT_GT(driftingLaser(off, seed).max_laser_share, 0.05) << "seed " << seed << ": the check makes no difference";
   }
 }
 

@@ -218,7 +218,8 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             last_out = o
             rows.append((t, *s.gt_pose, o.v, o.w, o.yaw_vision, o.yaw_laser, o.yaw_fused, o.weight_vision,
                          o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
-                         float(o.laser_gated), float(o.leg), o.share_vision, o.std_vision_yaw, o.std_laser_yaw))
+                         float(o.laser_gated), float(o.leg), o.share_vision, o.std_vision_yaw, o.std_laser_yaw, o.lateral_vision,
+                         o.lateral_laser, o.lateral_fused, o.laser_excess_std))
             if rec is not None:
                 rec["steps"].append(SimpleNamespace(now=t, dt=ctrl_dt, yaw_rate=s.odom_twist[1], speed=s.odom_twist[0],
                                                     vision_stamp=last_vision,
@@ -229,7 +230,8 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     a = np.array(rows, dtype=float)
     names = ["t", "x", "y", "yaw", "v", "w", "yaw_vision", "yaw_laser", "yaw_fused", "weight_vision",
              "weight_laser", "fused_valid", "phase", "vision_gated", "laser_gated", "leg", "share_vision",
-             "std_vision_yaw", "std_laser_yaw"]
+             "std_vision_yaw", "std_laser_yaw", "lateral_vision", "lateral_laser", "lateral_fused",
+             "laser_excess_std"]
     log = {n: a[:, i] for i, n in enumerate(names)}
     xy = a[:, 1:3]
     # Lateral / angular deviation of each sample from the aisle leg it belongs to; samples
