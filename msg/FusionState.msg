@@ -35,6 +35,8 @@ uint8 PHASE_DONE=5
 uint8 phase
 int32 leg                       # index of the leg being driven (expanded route)
 float64 along                   # m along the leg
+float64 along_std               # m, the progress std (inf until the leg's first laser pose)
+bool progress_gated             # this step's laser pose was not taken for the progress (progress_gate_sigmas)
 float64 lateral_laser           # laser pose's signed distance from the leg's path (+ left), m; NaN if none
 float64 lateral_vision          # vision's offset from the navigation line it steers by (+ left), m; NaN if none
 float64 laser_excess_std        # laser's extra std from its disagreement with the vision (laser_consistency_check), m

@@ -103,6 +103,12 @@ struct NavOutput {
   /// line, i.e. inside a cage row): the filter has jumped (often into a similar aisle), so
   /// the laser is not used on this step, in any mode.
   bool laser_outside_aisle = false;
+  /// This step's new laser pose was not taken for the progress along the leg: its
+  /// along-track position is more than progress_gate_sigmas from the odometry prediction.
+  bool progress_gated = false;
+  /// m, the standard deviation of the progress along the leg (`along`); +inf until the
+  /// leg's first laser pose.
+  double along_std = INFINITY;
   /// On a transit that ends at the start of the next aisle's navigation line and points
   /// along it: the vision of that aisle is used whenever valid (all modes but laser_only;
   /// while the vision is not valid the laser drives alone, as on any transit).
@@ -291,7 +297,7 @@ class Navigator {
     double length;
   };
   YawSample laserSample(const LegView& lv, double now, double* along, bool* outside) const;
-  void updateProgress(const YawSample& laser, double laser_along, bool laser_usable, double dt);
+  bool updateProgress(const YawSample& laser, double laser_along, double laser_along_var, bool laser_usable, double dt);
   const RouteLeg* approachedAisle(const LegView& lv, const YawSample& laser) const;
   YawSample visionSample(const RouteLeg* seen) const;
   FusionMode allowedSources(const LegView& lv, bool approach_seen, bool laser_usable) const;
@@ -310,6 +316,7 @@ class Navigator {
   bool turning_ = false;
   double dwell_until_ = -1;
   double last_along_ = 0;
+  double along_std_ = INFINITY;  // m, of last_along_: the odometry prediction's and the poses' it took
   double last_laser_stamp_ = -1;
   bool progress_measured_ = false;  // this step's progress came from a usable laser pose
   YawFusion fusion_;

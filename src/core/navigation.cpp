@@ -283,6 +283,7 @@ void Navigator::setRoute(const std::vector<RouteLeg>& route) {
   next_stop_ = 0;
   dwell_until_ = -1;
   last_along_ = 0;
+  along_std_ = INFINITY;
   last_laser_stamp_ = -1;
   turning_ = false;
   fusion_.resetAll();
@@ -329,15 +330,33 @@ YawSample Navigator::laserSample(const LegView& lv, double now, double* along, b
 // Rule: progress along the leg comes from each new laser pose while the laser is usable
 // (laser_only: whenever it is valid, that baseline's only source), and from dead reckoning
 // on the commanded speed otherwise. A lost filter's along-track runs off, and within the
-// stale timeout an old pose would hold the progress back while the robot moves on.
-void Navigator::updateProgress(const YawSample& ls, double laser_along, bool laser_usable, double dt) {
+// stale timeout an old pose would hold the progress back while the robot moves on. With
+// progress_gate_sigmas a pose farther from the dead-reckoned progress than the gate (in
+// standard deviations of the two together) is not taken: in a row of evenly spaced posts a
+// filter converged one post pair away fits the scan just as well and stays confident, while
+// the wheels know the robot moved centimetres. A pose within the gate sets the progress (no
+// blending: the filter's poses are not independent measurements, it already holds the
+// odometry). The prediction's std grows by odom_scale_std per metre, so a lasting small
+// correction is taken after a short drive and a jump of metres never is. Returns whether
+// this step's pose was gated.
+bool Navigator::updateProgress(const YawSample& ls, double laser_along, double laser_along_var, bool laser_usable,
+                               double dt) {
+  const NavigationParams& P = params_;
   const bool new_pose = ls.valid && laser_.stamp != last_laser_stamp_;
-  progress_measured_ = ls.valid && (params_.mode == FusionMode::LaserOnly || laser_usable);
-  if (new_pose && progress_measured_)
-    last_along_ = laser_along;
-  else
-    last_along_ += cmd_.v() * dt;
+  progress_measured_ = ls.valid && (P.mode == FusionMode::LaserOnly || laser_usable);
   if (ls.valid) last_laser_stamp_ = laser_.stamp;
+  const double ds = cmd_.v() * dt;
+  last_along_ += ds;
+  along_std_ += P.odom_scale_std * std::abs(ds);  // +inf stays +inf until the leg's first pose
+  if (!(new_pose && progress_measured_)) return false;
+  const double r = std::isfinite(laser_along_var) && laser_along_var > 0 ? laser_along_var : 0.0;
+  const double nu = laser_along - last_along_;
+  if (P.progress_gate_sigmas > 0 && std::isfinite(along_std_) &&
+      nu * nu > P.progress_gate_sigmas * P.progress_gate_sigmas * (along_std_ * along_std_ + r))
+    return true;
+  last_along_ = laser_along;
+  along_std_ = std::sqrt(r);
+  return false;
 }
 
 // Rule: on a transit that leads straight into the next aisle (leadsInto), the camera already
@@ -471,8 +490,18 @@ NavOutput Navigator::step(double now, double dt) {
   const YawSample ls = laserSample(lv, now, &laser_along, &outside);
   const bool laser_usable = ls.valid && ls.reliability >= P.min_reliability;
   out.laser_outside_aisle = outside;
-  updateProgress(ls, laser_along, laser_usable, dt);
+  // The pose's along-track variance: its covariance on the leg's direction, floored where the
+  // laser reliability stops trusting a smaller spread (laser_ct_std_min).
+  double along_var = NAN;
+  if (ls.valid) {
+    const double dx = lv.path.x1 - lv.path.x0, dy = lv.path.y1 - lv.path.y0, n = std::hypot(dx, dy);
+    const double ux = n > 0 ? dx / n : 1.0, uy = n > 0 ? dy / n : 0.0;
+    along_var = std::max(ux * ux * laser_.cov_xx + 2 * ux * uy * laser_.cov_xy + uy * uy * laser_.cov_yy,
+                         P.laser_ct_std_min * P.laser_ct_std_min);
+  }
+  out.progress_gated = updateProgress(ls, laser_along, along_var, laser_usable, dt);
   out.along = last_along_;
+  out.along_std = along_std_;
   out.remaining = std::max(0.0, lv.length - last_along_);
   out.yaw_laser = ls.yaw;
   if (ls.valid) out.lateral_laser = ls.lateral;
@@ -489,6 +518,7 @@ NavOutput Navigator::step(double now, double dt) {
     ++leg_;
     next_stop_ = 0;
     last_along_ = 0;
+    along_std_ = INFINITY;
     last_laser_stamp_ = -1;
     fusion_.reset();
     out.leg = leg_;

@@ -413,6 +413,8 @@ class FusionNodelet : public nodelet::Nodelet {
     st->phase = static_cast<uint8_t>(out.phase);
     st->leg = out.leg;
     st->along = out.along;
+    st->along_std = out.along_std;
+    st->progress_gated = out.progress_gated;
     st->lateral_laser = out.lateral_laser;
     st->lateral_vision = out.lateral_vision;
     st->laser_excess_std = out.laser_excess_std;

@@ -113,6 +113,8 @@ void bindControl(py::module_& m) {
       .def_readonly("std_vision_lateral", &NavOutput::std_vision_lateral)
       .def_readonly("std_laser_lateral", &NavOutput::std_laser_lateral)
       .def_readonly("laser_outside_aisle", &NavOutput::laser_outside_aisle)
+      .def_readonly("progress_gated", &NavOutput::progress_gated)
+      .def_readonly("along_std", &NavOutput::along_std)
       .def_readonly("approach", &NavOutput::approach)
       .def_readonly("fused_valid", &NavOutput::fused_valid)
       .def_readonly("dominant", &NavOutput::dominant);

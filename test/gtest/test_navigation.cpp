@@ -618,6 +618,48 @@ TEST(Navigation, ProgressIsNotTakenFromAnUnusableLaser) {
   }
 }
 
+// A row of evenly spaced posts fits the scan as well one post pair further on: the laser pose
+// jumps 4.5 m back along the aisle with its covariance as tight as before, while the wheels
+// say the robot moved on. The progress gate keeps the dead-reckoned progress (the robot
+// stops at the aisle's end); with the gate off the progress jumps back and the robot drives
+// on 4.5 m past the end. A jump within the gate (a pose correction of 5 cm) is taken.
+TEST(Navigation, ProgressGateIgnoresALaserJumpOnePostPairAlong) {
+  for (const double gate : {4.0, 0.0}) {
+    NavigationParams p;
+    p.progress_gate_sigmas = gate;
+    Navigator nav(p, {aisle(12)});
+    Robot r;
+    r.y = 0.2;
+    const double dt = 0.05;
+    double max_err = 0, err_at_5cm = NAN;
+    int gated = 0;
+    for (int i = 0; i < 2000 && !nav.done(); ++i) {
+      const double t = i * dt;
+      feed(nav, r, t, true, false);
+      const double shift = t > 12.0 ? -4.5 : (t > 6.0 ? 0.05 : 0.0);
+      nav.setLaser(laserAt(r.x + shift, r.y, r.yaw, t));
+      const NavOutput o = nav.step(t, dt);
+      if (o.leg != 0) break;
+      gated += o.progress_gated;
+      if (t > 12.0) max_err = std::max(max_err, std::abs(o.along - r.x));
+      if (t > 10.0 && std::isnan(err_at_5cm)) err_at_5cm = o.along - r.x;
+      r.move(o.v, o.w, dt);
+    }
+    if (gate > 0) {
+      EXPECT_TRUE(nav.done());
+      EXPECT_LT(max_err, 0.1);
+      EXPECT_GT(gated, 10);
+      EXPECT_NEAR(r.x, 12.0 - p.goal_tolerance, 0.1);
+      // The 5 cm correction before the jump was taken.
+      EXPECT_NEAR(err_at_5cm, 0.05, 0.01);
+    } else {
+      EXPECT_GT(max_err, 4.0);
+      EXPECT_EQ(gated, 0);
+      EXPECT_GT(r.x, 12.0 + 4.0);
+    }
+  }
+}
+
 // In the aisle-end zone the vision ends by design; with the laser unusable as well the
 // robot drives the rest of the zone straight on odometry (half speed) and finishes the
 // aisle. Before the zone, or with end_zone_dead_reckoning off, it stops.
