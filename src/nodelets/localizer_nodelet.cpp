@@ -208,7 +208,9 @@ class LocalizerNodelet : public nodelet::Nodelet {
     }
     if (!localizer_->hasMap()) map_sub_ = nh.subscribe("map", 1, &LocalizerNodelet::onMap, this);
 
-    initialpose_sub_ = nh.subscribe("initialpose", 2, &LocalizerNodelet::onInitialPose, this);
+    // Each initialpose is an operator's command, and rviz or a script may send several at once:
+    // a queue of 2 lost the first of three sent back to back while the filter was busy.
+    initialpose_sub_ = nh.subscribe("initialpose", 10, &LocalizerNodelet::onInitialPose, this);
     global_srv_ = nh.advertiseService("global_localization", &LocalizerNodelet::onGlobalLocalization, this);
     scan_sub_ = nh.subscribe("scan", 10, &LocalizerNodelet::onScan, this);
     // Scans waiting for a late transform are retried here (the tf listener has its own thread).
