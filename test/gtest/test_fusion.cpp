@@ -263,39 +263,51 @@ TEST(NoiseEstimation, ASourceWhoseNoiseDoublesLosesWeightWithinASecond) {
   }
 }
 
+// The laser pose slides sideways 0.3 m over 5 m of travel with its heading right and a
+// tight covariance (3 mm noise, the prior of a 2 cm std, reliability 1); the vision has 1 cm /
+// 10 mrad of noise and reliability 0.5. Outcome over the second half (laser off by 0.15-0.3 m):
+// the laser's largest share and the fused offset / yaw errors on average.
+struct DriftOutcome {
+  double max_laser_share = 0, err_lat = 0, err_yaw = 0;
+};
+DriftOutcome driftingLaser(const NavigationParams& p, unsigned seed) {
+  SourceModel vm, lm;
+  vm.reliability = 0.5;
+  lm.reliability = 1.0;
+  lm.std_yaw = 0.003;
+  lm.std_lat = 0.003;
+  lm.prior_std_lat = 0.02;
+  lm.rate = 10.0;
+  lm.drift_per_m = 0.3 / 5.0;
+  const auto log =
+      runStreams(p, vm, lm, 5.0 / 0.4, seed, [](double, SourceModel*, SourceModel*) {}, p.noise_estimation);
+  DriftOutcome o;
+  int n = 0;
+  for (const auto& e : log) {
+    if (e.t < 0.5 * 5.0 / 0.4) continue;
+    o.max_laser_share = std::max(o.max_laser_share, e.laser_gated ? 0.0 : 1.0 - e.share_vision);
+    o.err_lat += std::abs(e.fused_lat - e.true_lat);
+    o.err_yaw += std::abs(wrapAngle(e.fused_yaw - e.true_yaw));
+    ++n;
+  }
+  o.err_lat /= n;
+  o.err_yaw /= n;
+  return o;
+}
+
 // Not met by the online estimator, so disabled: it takes the drifting laser's share down to
 // ~8-10 % on average over the second half, but single steps reach 0.3-0.4 (estimates from
 // ~0.5 s of samples are noisy). The default model meets it with laser_consistency_check
 // (Consistency.AConfidentlyWrongLaserIsOutweighedByAConsistentVision).
 TEST(NoiseEstimation, DISABLED_AConfidentlyWrongLaserIsOutweighedByAConsistentVision) {
-  // The laser pose slides sideways 0.3 m over 5 m of travel with its heading right and a
-  // tight covariance (3 mm noise, the prior of a 2 cm std, reliability 1); the vision has
-  // 1 cm / 10 mrad of noise and reliability 0.5. Over the second half (laser off by
-  // 0.15-0.3 m) the laser's share stays within 5 % and the fused offset within 1 cm of the
-  // truth on average.
-  const NavigationParams p = navigationPreset(Variant::Improved);
+  // The laser's share within 5 % and the fused offset within 1 cm of the truth on average.
+  NavigationParams p = navigationPreset(Variant::Improved);
+  p.noise_estimation = true;
   for (unsigned seed = 1; seed <= 5; ++seed) {
-    SourceModel vm, lm;
-    vm.reliability = 0.5;
-    lm.reliability = 1.0;
-    lm.std_yaw = 0.003;
-    lm.std_lat = 0.003;
-    lm.prior_std_lat = 0.02;
-    lm.rate = 10.0;
-    lm.drift_per_m = 0.3 / 5.0;
-    const auto log = runStreams(p, vm, lm, 5.0 / 0.4, seed);
-    double max_laser_share = 0, err_lat = 0, err_yaw = 0;
-    int n = 0;
-    for (const auto& e : log) {
-      if (e.t < 0.5 * 5.0 / 0.4) continue;
-      max_laser_share = std::max(max_laser_share, e.laser_gated ? 0.0 : 1.0 - e.share_vision);
-      err_lat += std::abs(e.fused_lat - e.true_lat);
-      err_yaw += std::abs(wrapAngle(e.fused_yaw - e.true_yaw));
-      ++n;
-    }
-    EXPECT_LE(max_laser_share, 0.05) << "seed " << seed;
-    EXPECT_LT(err_lat / n, 0.01) << "seed " << seed;
-    EXPECT_LT(err_yaw / n, 0.01) << "seed " << seed;
+    const DriftOutcome o = driftingLaser(p, seed);
+    EXPECT_LE(o.max_laser_share, 0.05) << "seed " << seed;
+    EXPECT_LT(o.err_lat, 0.01) << "seed " << seed;
+    EXPECT_LT(o.err_yaw, 0.01) << "seed " << seed;
   }
 }
 
@@ -339,40 +351,10 @@ TEST(Consistency, TheExcessVarianceByConstruction) {
   EXPECT_EQ(laserExcessVariance(v, u, p), 0.0);
 }
 
-// The target of the self-calibrating fusion, met by the default model: the laser pose slides
-// sideways 0.3 m over 5 m of travel with its heading right and a tight covariance (3 mm
-// noise, the prior of a 2 cm std, reliability 1); the vision has 1 cm / 10 mrad of noise and
-// reliability 0.5. Over the second half (laser off by 0.15-0.3 m) the laser's share stays
-// within 5 % at every step and the fused offset and yaw within 1 cm / 10 mrad of the truth on
-// average. Without the check the fixed weights give the laser 11 % and the test fails.
-struct DriftOutcome {
-  double max_laser_share = 0, err_lat = 0, err_yaw = 0;
-};
-DriftOutcome driftingLaser(const NavigationParams& p, unsigned seed) {
-  SourceModel vm, lm;
-  vm.reliability = 0.5;
-  lm.reliability = 1.0;
-  lm.std_yaw = 0.003;
-  lm.std_lat = 0.003;
-  lm.prior_std_lat = 0.02;
-  lm.rate = 10.0;
-  lm.drift_per_m = 0.3 / 5.0;
-  const auto log =
-      runStreams(p, vm, lm, 5.0 / 0.4, seed, [](double, SourceModel*, SourceModel*) {}, p.noise_estimation);
-  DriftOutcome o;
-  int n = 0;
-  for (const auto& e : log) {
-    if (e.t < 0.5 * 5.0 / 0.4) continue;
-    o.max_laser_share = std::max(o.max_laser_share, e.laser_gated ? 0.0 : 1.0 - e.share_vision);
-    o.err_lat += std::abs(e.fused_lat - e.true_lat);
-    o.err_yaw += std::abs(wrapAngle(e.fused_yaw - e.true_yaw));
-    ++n;
-  }
-  o.err_lat /= n;
-  o.err_yaw /= n;
-  return o;
-}
-
+// The target of the self-calibrating fusion, met by the default model on the drifting laser
+// of driftingLaser(): over the second half the laser's share stays within 5 % at every step
+// and the fused offset and yaw within 1 cm / 10 mrad of the truth on average. Without the
+// check the fixed weights give the laser 11 % and the test fails.
 TEST(Consistency, AConfidentlyWrongLaserIsOutweighedByAConsistentVision) {
   const NavigationParams p = navigationPreset(Variant::Improved);
   ASSERT_TRUE(p.laser_consistency_check);
