@@ -104,7 +104,7 @@ struct NavOutput {
   /// the laser is not used on this step, in any mode.
   bool laser_outside_aisle = false;
   /// This step's new laser pose was not taken for the progress along the leg: its
-  /// along-track position is more than progress_gate_sigmas from the odometry prediction.
+  /// along-track position is more than progress_gate_sigmas from the dead-reckoned progress.
   bool progress_gated = false;
   /// m, the standard deviation of the progress along the leg (`along`); +inf until the
   /// leg's first laser pose.
@@ -297,7 +297,7 @@ class Navigator {
     double length;
   };
   YawSample laserSample(const LegView& lv, double now, double* along, bool* outside) const;
-  bool updateProgress(const YawSample& laser, double laser_along, double laser_along_var, bool laser_usable, double dt);
+  bool updateProgress(const YawSample& laser, double laser_along, const PathSegment& path, bool laser_usable, double dt);
   const RouteLeg* approachedAisle(const LegView& lv, const YawSample& laser) const;
   YawSample visionSample(const RouteLeg* seen) const;
   FusionMode allowedSources(const LegView& lv, bool approach_seen, bool laser_usable) const;
@@ -316,7 +316,7 @@ class Navigator {
   bool turning_ = false;
   double dwell_until_ = -1;
   double last_along_ = 0;
-  double along_std_ = INFINITY;  // m, of last_along_: the odometry prediction's and the poses' it took
+  double along_std_ = INFINITY;  // m, of last_along_: the last pose taken's, grown by odom_scale_std per metre since
   double last_laser_stamp_ = -1;
   bool progress_measured_ = false;  // this step's progress came from a usable laser pose
   YawFusion fusion_;

@@ -23,6 +23,10 @@ constexpr double kApproachMaxGap = 0.05;                  // m
 constexpr double kApproachMaxHeading = 20.0 * M_PI / 180.0;  // rad
 constexpr double kMinStdYaw = 1e-3;      // rad, floor of the estimated noise (YawFusion::step)
 constexpr double kMinStdLateral = 1e-3;  // m
+// The laser pose's position variance in the unit direction (ux, uy), m^2.
+double poseVarianceIn(const LaserInput& l, double ux, double uy) {
+  return ux * ux * l.cov_xx + 2 * ux * uy * l.cov_xy + uy * uy * l.cov_yy;
+}
 }  // namespace
 
 bool noiseEstimationActive(const NavigationParams& p) {
@@ -47,8 +51,7 @@ double laserReliabilityPaper(const LaserInput& l, const NavigationParams& p) {
 double laserReliabilityImproved(const LaserInput& l, const PathSegment& path, const NavigationParams& p,
                                 double* precision) {
   const double dx = path.x1 - path.x0, dy = path.y1 - path.y0, n = std::hypot(dx, dy);
-  const double nx = -dy / n, ny = dx / n;
-  const double var_ct = nx * nx * l.cov_xx + 2 * nx * ny * l.cov_xy + ny * ny * l.cov_yy;
+  const double var_ct = poseVarianceIn(l, -dy / n, dx / n);
   if (precision) *precision = 1.0;
   if (!std::isfinite(var_ct)) return 0.0;
   const double sd = std::sqrt(std::max(0.0, var_ct));
@@ -339,7 +342,7 @@ YawSample Navigator::laserSample(const LegView& lv, double now, double* along, b
 // odometry). The prediction's std grows by odom_scale_std per metre, so a lasting small
 // correction is taken after a short drive and a jump of metres never is. Returns whether
 // this step's pose was gated.
-bool Navigator::updateProgress(const YawSample& ls, double laser_along, double laser_along_var, bool laser_usable,
+bool Navigator::updateProgress(const YawSample& ls, double laser_along, const PathSegment& path, bool laser_usable,
                                double dt) {
   const NavigationParams& P = params_;
   const bool new_pose = ls.valid && laser_.stamp != last_laser_stamp_;
@@ -349,7 +352,11 @@ bool Navigator::updateProgress(const YawSample& ls, double laser_along, double l
   last_along_ += ds;
   along_std_ += P.odom_scale_std * std::abs(ds);  // +inf stays +inf until the leg's first pose
   if (!(new_pose && progress_measured_)) return false;
-  const double r = std::isfinite(laser_along_var) && laser_along_var > 0 ? laser_along_var : 0.0;
+  // The pose's along-track variance: its covariance on the leg's direction, floored where the
+  // laser reliability stops trusting a smaller spread (laser_ct_std_min).
+  const double dx = path.x1 - path.x0, dy = path.y1 - path.y0, n = std::hypot(dx, dy);
+  const double var = std::max(poseVarianceIn(laser_, dx / n, dy / n), P.laser_ct_std_min * P.laser_ct_std_min);
+  const double r = std::isfinite(var) && var > 0 ? var : 0.0;
   const double nu = laser_along - last_along_;
   if (P.progress_gate_sigmas > 0 && std::isfinite(along_std_) &&
       nu * nu > P.progress_gate_sigmas * P.progress_gate_sigmas * (along_std_ * along_std_ + r))
@@ -490,16 +497,7 @@ NavOutput Navigator::step(double now, double dt) {
   const YawSample ls = laserSample(lv, now, &laser_along, &outside);
   const bool laser_usable = ls.valid && ls.reliability >= P.min_reliability;
   out.laser_outside_aisle = outside;
-  // The pose's along-track variance: its covariance on the leg's direction, floored where the
-  // laser reliability stops trusting a smaller spread (laser_ct_std_min).
-  double along_var = NAN;
-  if (ls.valid) {
-    const double dx = lv.path.x1 - lv.path.x0, dy = lv.path.y1 - lv.path.y0, n = std::hypot(dx, dy);
-    const double ux = n > 0 ? dx / n : 1.0, uy = n > 0 ? dy / n : 0.0;
-    along_var = std::max(ux * ux * laser_.cov_xx + 2 * ux * uy * laser_.cov_xy + uy * uy * laser_.cov_yy,
-                         P.laser_ct_std_min * P.laser_ct_std_min);
-  }
-  out.progress_gated = updateProgress(ls, laser_along, along_var, laser_usable, dt);
+  out.progress_gated = updateProgress(ls, laser_along, lv.path, laser_usable, dt);
   out.along = last_along_;
   out.along_std = along_std_;
   out.remaining = std::max(0.0, lv.length - last_along_);
