@@ -19,7 +19,10 @@
  *  - weighting: amcl's likelihood field, p = z_hit N(d; 0, sigma_hit) + z_rand / range_max,
  *    d = distance of a beam end point to the nearest obstacle cell (clamped to
  *    laser_likelihood_max_dist), summed as log-likelihoods over laser_max_beams evenly
- *    spaced beams, looked up in a distance transform computed once per map;
+ *    spaced beams, looked up in a distance transform computed once per map, raised to
+ *    init_likelihood_power while initialising / lost, to likelihood_power while Tracking over
+ *    one odometry step of at most odom_noise_step_d / _a, and to 1 otherwise (after a jump,
+ *    over a longer increment);
  *    With laser_cube_sum the scan weight is amcl's instead: 1 + sum over the beams of p^3
  *    (the log of it is what update() works with), flat enough that a few beams which disagree
  *    with the map cannot move the estimate along a featureless aisle;

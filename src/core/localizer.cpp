@@ -670,7 +670,9 @@ void Localizer::applyFilterOptions(bool tracking) {
   o.resamplingMethod = mrpt::bayes::CParticleFilter::prMultinomial;  // KLD requires it
   o.adaptiveSampleSize = params_.kld_adaptive;
   o.BETA = params_.resample_ess;
-  o.powFactor = tracking ? params_.likelihood_power : params_.init_likelihood_power;
+  // Local (tracking, rejoining after a jump): the full likelihood; update() tempers it by
+  // likelihood_power for a steady-tracking step.
+  o.powFactor = tracking ? 1.0 : params_.init_likelihood_power;
   o.sampleSize = static_cast<unsigned>(params_.max_particles);
   if (pf_) {
     auto& k = pf_->options.KLD_params;
@@ -1048,6 +1050,13 @@ LocalizerEstimate Localizer::update(const Pose2& odom, const ScanInput& scan, co
       // sub-step adds up linearly over the increment, with the lateral spread that heading
       // noise builds along the way, instead of growing with its square.
       const MotionSplit split = splitIncrement(incr, P.odom_noise_step_d, P.odom_noise_step_a);
+      // Steady tracking over one normal odometry step: the scan tempered by likelihood_power.
+      // Scans 4 cm apart see the same beams against the same map errors; counted as
+      // independent evidence at every update, the few beams that disagree with the map where
+      // the robot is (a beam grazing a cage face far ahead, the row ends behind) drag the
+      // estimate along an aisle that the scan barely observes. A longer increment (sparse
+      // scans) is weighed in full: the motion prior is wide and the scan must decide.
+      if (state_ == State::Tracking && !rejoining_ && split.steps <= 1) opts.powFactor = P.likelihood_power;
       GaussianPoseSampler motion;
       motion.setSteps(split.steps);
       std::string why;

@@ -308,6 +308,10 @@ TEST(LocalizerMrpt, TracksSparseKeyframes) {
               sum_t, sum_t / (kf.truth.size() - 1), max_t, max_r / kDeg);
 
   const int kSeeds[] = {1, 2, 3, 4, 5};
+  // Also with the scan tempered while tracking (config/localizer_tempered.yaml): the tempering
+  // is for steady tracking over small steps; a keyframe increment is weighed in full (with
+  // the power applied to every tracking update, RMSE 0.3-0.5 m here over these 5 seeds).
+  for (const double power : {1.0, 0.3})
   for (const int seed : kSeeds) {
     std::mt19937 eng(static_cast<uint32_t>(seed));
     std::normal_distribution<double> n01(0.0, 1.0);
@@ -326,6 +330,7 @@ TEST(LocalizerMrpt, TracksSparseKeyframes) {
     p.seed = seed;
     p.update_min_d = 0.0;
     p.update_min_a = 0.0;
+    p.likelihood_power = power;
     Localizer loc(p);
     loc.setMap(map);
     const Pose2& t0 = kf.truth[0];
@@ -348,13 +353,13 @@ TEST(LocalizerMrpt, TracksSparseKeyframes) {
                     toString(r.est[k].state));
     }
     const double rmse = std::sqrt(se / n), rmse_yaw = std::sqrt(se_yaw / n);
-    std::printf("[keyframes seed %d] keyframes %zu-%zu: position RMSE %.3f m, yaw RMSE %.2f deg, worst %.3f m at "
-                "keyframe %zu; final state %s\n",
-                seed, kKeyframeSkip, r.est.size() - 1, rmse, rmse_yaw / kDeg, worst, worst_k,
+    std::printf("[keyframes power %.1f seed %d] keyframes %zu-%zu: position RMSE %.3f m, yaw RMSE %.2f deg, worst "
+                "%.3f m at keyframe %zu; final state %s\n",
+                power, seed, kKeyframeSkip, r.est.size() - 1, rmse, rmse_yaw / kDeg, worst, worst_k,
                 toString(r.est.back().state));
-    EXPECT_LE(rmse, 0.10) << "seed " << seed;
-    EXPECT_LE(worst, 0.30) << "seed " << seed << " keyframe " << worst_k;
-    EXPECT_LE(rmse_yaw, 2.0 * kDeg) << "seed " << seed;
-    EXPECT_EQ(r.est.back().state, LocalizerState::Tracking) << "seed " << seed;
+    EXPECT_LE(rmse, 0.10) << "power " << power << " seed " << seed;
+    EXPECT_LE(worst, 0.30) << "power " << power << " seed " << seed << " keyframe " << worst_k;
+    EXPECT_LE(rmse_yaw, 2.0 * kDeg) << "power " << power << " seed " << seed;
+    EXPECT_EQ(r.est.back().state, LocalizerState::Tracking) << "power " << power << " seed " << seed;
   }
 }

@@ -69,3 +69,16 @@ def test_same_seed_same_numbers_in_one_process():
         cl.run(other)
         again = cl.run(cfg())
         assert _fingerprint(again) == _fingerprint(first), (other.scenario, other.seed, first.metrics, again.metrics)
+
+
+def test_localizer_overrides_reach_the_localizer():
+    # laser_only: the trajectory is the localizer's doing, so a changed localizer parameter
+    # must change it, and the default value given explicitly must not.
+    base = cl.RunConfig("nominal", "laser_only", seed=3, length=3.0)
+    same = cl.RunConfig("nominal", "laser_only", seed=3, length=3.0, loc_overrides={"likelihood_power": 1.0})
+    other = cl.RunConfig("nominal", "laser_only", seed=3, length=3.0, loc_overrides={"likelihood_power": 0.3})
+    a, b, c = cl.run(base), cl.run(same), cl.run(other)
+    assert _fingerprint(a) == _fingerprint(b)
+    assert a.gt.tobytes() != c.gt.tobytes()
+    with pytest.raises(ValueError, match="no_such_field"):
+        cl.run(cl.RunConfig("nominal", "laser_only", seed=3, length=3.0, loc_overrides={"no_such_field": 1}))

@@ -48,6 +48,7 @@ class RunConfig:
     stuck_time: float = 20.0         # s without moving 1 cm (stopped, or pushing against a cage row) before giving up
     nav_overrides: Dict[str, float] = field(default_factory=dict)
     sim_overrides: Dict[str, float] = field(default_factory=dict)  # e.g. {"glare.intensity": 20}
+    loc_overrides: Dict[str, float] = field(default_factory=dict)  # LocalizerParams fields, e.g. {"likelihood_power": 1.0}
     record: bool = False             # keep what the navigator consumed, in the fusion nodelet's terms (RunResult.records)
 
 
@@ -162,6 +163,10 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     vision = _core.VisionPipeline(vp, _camera(sim))
     lp = _core.LocalizerParams()
     lp.seed = cfg.seed + 1
+    for k, v in cfg.loc_overrides.items():
+        if not hasattr(lp, k):
+            raise ValueError(f"loc_overrides: LocalizerParams has no field {k!r}")
+        setattr(lp, k, type(getattr(lp, k))(v))
     loc = _core.Localizer(lp)
     with tempfile.TemporaryDirectory() as d:
         loc.load_map(sim.map_yaml(d))
