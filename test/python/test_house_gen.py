@@ -304,6 +304,37 @@ def test_verdict_by_construction():
     assert not k["mean_ok"] and not k["pass"] and k["houses_passed"] == 1
 
 
+def test_merge_aggregates_separate_runs_as_one(tmp_path):
+    """--merge: houses run in two outputs give the verdicts of one run over all of them."""
+    from composite_nav.nav import family
+
+    def full(r):
+        r = dict(r, variant="improved", mae_m=r["rmse_m"], mdev_m=r["rmse_m"], ang_rmse_rad=0.001, route_done=True,
+                 ended="done", end_short_m=0.1, samples=300, duration_s=20.0, wall_s=5.0, last_phase="Done",
+                 last_reason="route complete")
+        return r
+    first = [full(_row("wet", 1, "fusion", 0.010)), full(_row("wet", 1, "vision_only", 0.012)),
+             full(_row("wet", 1, "laser_only", 0.030))]
+    second = [full(_row("wet", 2, "fusion", 0.030)), full(_row("wet", 2, "vision_only", 0.020)),
+              full(_row("wet", 2, "laser_only", 0.031, finished=False))]
+    for name, rows in (("a", first), ("b", second)):
+        (tmp_path / name).mkdir()
+        per, kinds = family.aggregate(rows)
+        family._write_outputs(str(tmp_path / name), rows, per, kinds)
+    assert family.main(["--merge", str(tmp_path / "a"), str(tmp_path / "b"), "--out", str(tmp_path / "m")]) == 0
+    merged = family.read_runs(str(tmp_path / "m" / "family_runs.csv"))
+    assert len(merged) == 6 and merged[5]["finished"] is False and merged[5]["house"] == 2
+    per, kinds = family.aggregate(first + second)
+    import csv
+    got = list(csv.DictReader(open(tmp_path / "m" / "family_kinds.csv")))
+    assert len(got) == 1 and int(got[0]["houses"]) == 2 and int(got[0]["houses_passed"]) == kinds[0]["houses_passed"] == 1
+    assert float(got[0]["fusion_mean_rmse_m"]) == pytest.approx(kinds[0]["fusion_mean_rmse_m"], abs=1e-6)
+    assert got[0]["pass"] == "False"
+    # the same run twice is refused
+    with pytest.raises(SystemExit):
+        family.main(["--merge", str(tmp_path / "a"), str(tmp_path / "a"), "--out", str(tmp_path / "m2")])
+
+
 def test_worst_houses_by_construction():
     from composite_nav.nav.family import worst_houses
     per = [{"kind": "dry", "house": 1, "pass": True, "excess": 0.10},

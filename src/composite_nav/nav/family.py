@@ -255,6 +255,53 @@ def _write_csv(path: str, rows: List[Dict], fields: List[str]) -> None:
     os.replace(path + ".tmp", path)
 
 
+def read_runs(path: str) -> List[Dict]:
+    """The run rows of a family_runs.csv, typed as the benchmark makes them (no traces)."""
+    rows = []
+    with open(path, newline="") as f:
+        for r in csv.DictReader(f):
+            missing = [k for k in RUN_FIELDS if k not in r]
+            if missing:
+                raise ValueError("%s: not a family_runs.csv (no column %s)" % (path, ", ".join(missing)))
+            row = dict(r)
+            row["house"] = int(r["house"])
+            for k in ("rmse_m", "mae_m", "mdev_m", "ang_rmse_rad", "end_short_m", "duration_s", "wall_s"):
+                row[k] = float(r[k])
+            for k in ("collisions", "samples"):
+                row[k] = int(r[k])
+            for k in ("finished", "route_done"):
+                if r[k] not in ("True", "False"):
+                    raise ValueError("%s: %s = %r is not True / False" % (path, k, r[k]))
+                row[k] = r[k] == "True"
+            rows.append(row)
+    return rows
+
+
+def merge(dirs: Sequence[str]) -> List[Dict]:
+    """The run rows of earlier benchmark outputs, one list; a (kind, house, mode) run twice is an error."""
+    rows, seen = [], {}
+    for d in dirs:
+        for r in read_runs(os.path.join(d, "family_runs.csv")):
+            key = (r["kind"], r["house"], r["mode"])
+            if key in seen:
+                raise ValueError("%s house %d %s is in both %s and %s" % (key[0], key[1], key[2], seen[key], d))
+            seen[key] = d
+            rows.append(r)
+    rows.sort(key=lambda r: (KINDS.index(r["kind"]) if r["kind"] in KINDS else 99, r["house"],
+                             MODES.index(r["mode"]) if r["mode"] in MODES else 99))
+    return rows
+
+
+def _write_outputs(out: str, rows: List[Dict], per: List[Dict], summary: List[Dict]) -> None:
+    _write_csv(os.path.join(out, "family_runs.csv"), rows, RUN_FIELDS)
+    kfields = ["kind", "houses"] + [m + s for m in MODES for s in ("_mean_rmse_m", "_finished", "_runs",
+                                                                   "_collisions")] + [
+        "best_single_mean_rmse_m", "mean_ok", "houses_passed", "pass"]
+    _write_csv(os.path.join(out, "family_kinds.csv"), summary, kfields)
+    _write_csv(os.path.join(out, "family_houses.csv"), per,
+               ["kind", "house", "fusion_rmse_m", "best_single_rmse_m", "excess", "pass", "why"])
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--houses", type=int, default=DEFAULT_HOUSES, help="number of generated houses")
@@ -271,7 +318,25 @@ def main(argv: Optional[List[str]] = None) -> int:
                     help="navigator parameter override for every run (repeatable), e.g. noise_estimation=1")
     ap.add_argument("--pictures", type=int, default=3, metavar="K",
                     help="trajectory plot and camera frame of the K worst houses (0: none)")
+    ap.add_argument("--merge", nargs="+", default=None, metavar="DIR",
+                    help="run nothing: aggregate the family_runs.csv of earlier outputs (e.g. houses 100-111 "
+                         "and 112-123 run separately) into --out")
     a = ap.parse_args(argv)
+    if a.merge:
+        try:
+            rows = merge(a.merge)
+        except (OSError, ValueError) as e:
+            ap.error("--merge: %s" % e)
+        os.makedirs(a.out, exist_ok=True)
+        per, summary = aggregate(rows)
+        _write_outputs(a.out, rows, per, summary)
+        rep = format_report(rows, per, summary)
+        head = "Merged %d runs from %s.\n\n" % (len(rows), ", ".join(a.merge))
+        with open(os.path.join(a.out, "family.md"), "w") as f:
+            f.write(head + rep + "\n")
+        print(head + rep)
+        print("wrote %s/family_runs.csv, family_kinds.csv, family_houses.csv, family.md" % a.out)
+        return 0
     kinds = [k for k in a.kinds.split(",") if k]
     modes = [m for m in a.modes.split(",") if m]
     for k in kinds:
@@ -309,13 +374,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         sorted(jobs, key=lambda j: (KINDS.index(j[0]), j[1], MODES.index(j[2]))))}
     rows.sort(key=lambda r: order[(r["kind"], r["house"], r["mode"])])
     per, summary = aggregate(rows)
-    _write_csv(os.path.join(a.out, "family_runs.csv"), rows, RUN_FIELDS)
-    kfields = ["kind", "houses"] + [m + s for m in MODES for s in ("_mean_rmse_m", "_finished", "_runs",
-                                                                   "_collisions")] + [
-        "best_single_mean_rmse_m", "mean_ok", "houses_passed", "pass"]
-    _write_csv(os.path.join(a.out, "family_kinds.csv"), summary, kfields)
-    _write_csv(os.path.join(a.out, "family_houses.csv"), per,
-               ["kind", "house", "fusion_rmse_m", "best_single_rmse_m", "excess", "pass", "why"])
+    _write_outputs(a.out, rows, per, summary)
     rep = format_report(rows, per, summary)
     head = "Generated houses %d..%d, kinds %s, modes %s, variant %s%s%s; %.0f s on %d processes.\n\n" % (
         a.first, a.first + houses - 1, ",".join(kinds), ",".join(modes), a.variant,
