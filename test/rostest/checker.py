@@ -522,9 +522,14 @@ class Checker(unittest.TestCase):
     def check_replay(self, c, s):
         from composite_nav import _core
         from composite_nav.nav import replay as rp
+        # The fusion states up to now, then a moment for the inputs they used to arrive: each
+        # topic has its own connection, so the state of the last step can be here before the
+        # observation or estimate it was computed from (seen once in CI: "1 missing inputs").
+        steps = list(s["msgs"])
+        time.sleep(c.get("input_grace_s", 1.0))
         params = rp.navigation_params(rospy.get_param(c["fusion_node"]))
         route = _core.load_route_file(c["route_file"])
-        res = rp.replay(params, route, s["obs"], s["status"], s["msgs"], c.get("tolerance", 1e-9))
+        res = rp.replay(params, route, dict(s["obs"]), dict(s["status"]), steps, c.get("tolerance", 1e-9))
         rospy.loginfo("replay %s: %s", c["fusion_topic"], res.summary())
         print("replay:", res.summary())
         self.assertGreaterEqual(res.steps, c.get("min_steps", 1), "too few fusion steps: " + res.summary())

@@ -38,7 +38,8 @@
     <arg name="odom" value="/odom"/>
     <arg name="cmd_vel" value="/test/cmd_vel"/>
   </include>
-  <node pkg="rosbag" type="play" name="player" args="--clock -d 3 $(arg bag)" required="false"/>
+  <!-- -d 5: the checker (rospy, the bindings) must be subscribed before the first message. -->
+  <node pkg="rosbag" type="play" name="player" args="--clock -d 5 $(arg bag)" required="false"/>
   <test test-name="replay_$(arg scenario)_$(arg variant)" pkg="composite_nav" type="checker.py" time-limit="150">
     <param name="duration" value="11.5"/>
     <rosparam subst_value="true">
