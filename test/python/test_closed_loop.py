@@ -82,3 +82,18 @@ def test_localizer_overrides_reach_the_localizer():
     assert a.gt.tobytes() != c.gt.tobytes()
     with pytest.raises(ValueError, match="no_such_field"):
         cl.run(cl.RunConfig("nominal", "laser_only", seed=3, length=3.0, loc_overrides={"no_such_field": 1}))
+
+
+def test_vision_overrides_reach_the_vision():
+    # vision_only under strong light: the band search and the decimation change which pixels
+    # the edges are fitted to, so toggling them must change the trajectory, and each value
+    # given explicitly as it already is must not.
+    d = cl._core.VisionParams()
+    same = {"decimation": d.decimation, "track_band_px": d.track_band_px}
+    other = {"decimation": 1 if d.decimation == 2 else 2, "track_band_px": 0.0 if d.track_band_px > 0 else 24.0}
+    runs = [cl.run(cl.RunConfig("strong_light", "vision_only", seed=1, length=3.0, vis_overrides=o))
+            for o in ({}, same, other)]
+    assert _fingerprint(runs[0]) == _fingerprint(runs[1])
+    assert runs[0].gt.tobytes() != runs[2].gt.tobytes()
+    with pytest.raises(ValueError, match="no_such_field"):
+        cl.run(cl.RunConfig("nominal", "vision_only", seed=3, length=3.0, vis_overrides={"no_such_field": 1}))

@@ -345,12 +345,17 @@ def test_worst_houses_by_construction():
     assert worst_houses(per, 0) == []
 
 
-def test_family_nav_overrides_are_checked(tmp_path):
+def test_family_overrides_are_checked(tmp_path):
     from composite_nav.nav import family
-    for bad in ("no_such_parameter=1", "noise_estimation", "noise_estimation=on"):
-        with pytest.raises(SystemExit):
-            family.main(["--nav", bad, "--out", str(tmp_path), "--no-progress"])
+    for flag, good in (("--nav", "noise_estimation"), ("--vision", "decimation"), ("--loc", "likelihood_power")):
+        for bad in ("no_such_parameter=1", good, good + "=on"):
+            with pytest.raises(SystemExit):
+                family.main([flag, bad, "--out", str(tmp_path), "--no-progress"])
     assert not (tmp_path / "family_runs.csv").exists()
+    assert family.parse_overrides(["decimation=2", "track_band_px=24"], _core.VisionParams()) == \
+        [("decimation", 2.0), ("track_band_px", 24.0)]
+    with pytest.raises(ValueError, match="VisionParams has no parameter 'noise_estimation'"):
+        family.parse_overrides(["noise_estimation=1"], _core.VisionParams())
 
 
 def test_quick_benchmark_writes_its_tables(tmp_path):

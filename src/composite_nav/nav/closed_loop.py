@@ -49,6 +49,7 @@ class RunConfig:
     nav_overrides: Dict[str, float] = field(default_factory=dict)
     sim_overrides: Dict[str, float] = field(default_factory=dict)  # e.g. {"glare.intensity": 20}
     loc_overrides: Dict[str, float] = field(default_factory=dict)  # LocalizerParams fields, e.g. {"likelihood_power": 1.0}
+    vis_overrides: Dict[str, float] = field(default_factory=dict)  # VisionParams fields, e.g. {"decimation": 2}
     record: bool = False             # keep what the navigator consumed, in the fusion nodelet's terms (RunResult.records)
 
 
@@ -140,6 +141,15 @@ def _truncated(spec, length: float):
     return [leg]
 
 
+def _override(params, overrides: Dict[str, float], what: str) -> None:
+    """Sets the named fields of a core parameter struct, each cast to the field's type; an
+    unknown name is an error (a typo would otherwise run the defaults silently)."""
+    for k, v in overrides.items():
+        if not hasattr(params, k):
+            raise ValueError(f"{what}: {type(params).__name__} has no field {k!r}")
+        setattr(params, k, type(getattr(params, k))(v))
+
+
 def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> RunResult:
     """One closed-loop run. ``cfg.scenario``: a scenario name or path, or a generated one,
     ``family:<kind>:<seed>`` (composite_nav.sim.house_gen)."""
@@ -160,13 +170,12 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     line = np.array([route[0].start, route[0].end], dtype=float)
 
     vp = vision_params(cfg.variant, route[0])
+    _override(vp, cfg.vis_overrides, "vis_overrides")
+    vp.validate()
     vision = _core.VisionPipeline(vp, _camera(sim))
     lp = _core.LocalizerParams()
     lp.seed = cfg.seed + 1
-    for k, v in cfg.loc_overrides.items():
-        if not hasattr(lp, k):
-            raise ValueError(f"loc_overrides: LocalizerParams has no field {k!r}")
-        setattr(lp, k, type(getattr(lp, k))(v))
+    _override(lp, cfg.loc_overrides, "loc_overrides")
     loc = _core.Localizer(lp)
     with tempfile.TemporaryDirectory() as d:
         loc.load_map(sim.map_yaml(d))

@@ -40,10 +40,10 @@ RUN_FIELDS = ["kind", "house", "mode", "variant", "rmse_m", "mae_m", "mdev_m", "
 
 def _one(job):
     from composite_nav.nav import closed_loop as cl
-    kind, house, mode, variant, length, nav = job
+    kind, house, mode, variant, length, (nav, vis, loc) = job
     t0 = time.time()
     r = cl.run(cl.RunConfig(scenario_name(kind, house), mode, seed=house, variant=variant, length=length,
-                            nav_overrides=dict(nav)))
+                            nav_overrides=dict(nav), vis_overrides=dict(vis), loc_overrides=dict(loc)))
     m = r.metrics
     row = {"kind": kind, "house": house, "mode": mode, "variant": variant, "rmse_m": m["rmse_m"], "mae_m": m["mae_m"],
            "mdev_m": m["mdev_m"], "ang_rmse_rad": m["ang_rmse_rad"], "finished": bool(r.finished),
@@ -56,6 +56,21 @@ def _one(job):
                     "along": r.along.astype(np.float32), "lateral": r.lateral.astype(np.float32),
                     "line": np.asarray(r.line, dtype=np.float32)}
     return job, row
+
+
+def parse_overrides(values: Sequence[str], struct) -> List[Tuple[str, float]]:
+    """NAME=VALUE strings as (name, number) pairs; ValueError names a malformed one or a name
+    that ``struct`` (a core parameter struct) does not have."""
+    out = []
+    for kv in values:
+        name, sep, value = kv.partition("=")
+        try:
+            out.append((name, float(value)))
+        except ValueError:
+            raise ValueError("wants NAME=VALUE with a number, got %r" % kv) from None
+        if not sep or not hasattr(struct, name):
+            raise ValueError("%s has no parameter %r" % (type(struct).__name__, name))
+    return out
 
 
 def _ok(r: Dict) -> bool:
@@ -316,6 +331,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--nav", action="append", default=[], metavar="NAME=VALUE",
                     help="navigator parameter override for every run (repeatable), e.g. noise_estimation=1")
+    ap.add_argument("--vision", action="append", default=[], metavar="NAME=VALUE",
+                    help="vision parameter override for every run (repeatable), e.g. decimation=2")
+    ap.add_argument("--loc", action="append", default=[], metavar="NAME=VALUE",
+                    help="localizer parameter override for every run (repeatable), e.g. likelihood_power=0.3")
     ap.add_argument("--pictures", type=int, default=3, metavar="K",
                     help="trajectory plot and camera frame of the K worst houses (0: none)")
     ap.add_argument("--merge", nargs="+", default=None, metavar="DIR",
@@ -345,19 +364,17 @@ def main(argv: Optional[List[str]] = None) -> int:
     for m in modes:
         if m not in MODES:
             ap.error("unknown mode %r" % m)
-    nav = []
-    for kv in a.nav:
-        name, sep, value = kv.partition("=")
+    overrides = []
+    for flag, values, struct in (("--nav", a.nav, _core.NavigationParams()), ("--vision", a.vision, _core.VisionParams()),
+                                 ("--loc", a.loc, _core.LocalizerParams())):
         try:
-            nav.append((name, float(value)))
-        except ValueError:
-            ap.error("--nav wants NAME=VALUE with a number, got %r" % kv)
-        if not sep or not hasattr(_core.NavigationParams(), name):
-            ap.error("--nav: unknown navigator parameter %r" % name)
+            overrides.append(tuple(parse_overrides(values, struct)))
+        except ValueError as e:
+            ap.error("%s: %s" % (flag, e))
     houses, length = a.houses, a.length
     if a.quick:
         houses, kinds, length = 1, ["dry", "wet"], 5.0 if a.length is None else a.length
-    jobs = [(k, h, m, a.variant, length, tuple(nav)) for k in kinds for h in range(a.first, a.first + houses)
+    jobs = [(k, h, m, a.variant, length, tuple(overrides)) for k in kinds for h in range(a.first, a.first + houses)
             for m in modes]
     # the slow (rendering) runs first so the two workers end together
     jobs.sort(key=lambda j: j[2] == "laser_only")
@@ -378,7 +395,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     rep = format_report(rows, per, summary)
     head = "Generated houses %d..%d, kinds %s, modes %s, variant %s%s%s; %.0f s on %d processes.\n\n" % (
         a.first, a.first + houses - 1, ",".join(kinds), ",".join(modes), a.variant,
-        "".join(", %s=%g" % kv for kv in nav),
+        "".join(", %s=%g" % kv for group in overrides for kv in group),
         ", first leg cut to %.1f m" % length if length else "", time.time() - t0, a.jobs)
     pics = pictures(rows, per, a.pictures, a.out) if a.pictures > 0 else []
     if pics:
