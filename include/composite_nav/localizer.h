@@ -254,7 +254,8 @@ class Localizer {
   class Filter;  // MRPT particle set with the likelihood-field hook
   void initCommon();
   void initGaussianUnchecked(double x, double y, double yaw, double cxx, double cyy, double caa);
-  void applyFilterOptions(bool tracking);
+  // local: tracking, rejoining or just after a jump (full likelihood); else global (tempered).
+  void applyFilterOptions(bool local);
   LocalizerEstimate summarize(double stamp, const Pose2& odom) const;
   double matchScore(const Pose2& pose) const;
   void updateState(double match, double major, double yaw_std, bool with_motion);

@@ -664,7 +664,7 @@ void Localizer::initCommon() {
   last_stamp_ = -1e300;
 }
 
-void Localizer::applyFilterOptions(bool tracking) {
+void Localizer::applyFilterOptions(bool local) {
   auto& o = impl_->pf;
   o.PF_algorithm = mrpt::bayes::CParticleFilter::pfStandardProposal;
   o.resamplingMethod = mrpt::bayes::CParticleFilter::prMultinomial;  // KLD requires it
@@ -672,7 +672,7 @@ void Localizer::applyFilterOptions(bool tracking) {
   o.BETA = params_.resample_ess;
   // Local (tracking, rejoining after a jump): the full likelihood; update() tempers it by
   // likelihood_power for a steady-tracking step.
-  o.powFactor = tracking ? 1.0 : params_.init_likelihood_power;
+  o.powFactor = local ? 1.0 : params_.init_likelihood_power;
   o.sampleSize = static_cast<unsigned>(params_.max_particles);
   if (pf_) {
     auto& k = pf_->options.KLD_params;

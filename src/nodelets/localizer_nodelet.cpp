@@ -212,12 +212,18 @@ class LocalizerNodelet : public nodelet::Nodelet {
     // a queue of 2 lost the first of three sent back to back while the filter was busy.
     initialpose_sub_ = nh.subscribe("initialpose", 10, &LocalizerNodelet::onInitialPose, this);
     global_srv_ = nh.advertiseService("global_localization", &LocalizerNodelet::onGlobalLocalization, this);
-    scan_sub_ = nh.subscribe("scan", 10, &LocalizerNodelet::onScan, this);
     // Scans waiting for a late transform are retried here (the tf listener has its own thread).
-    queue_timer_ = nh.createSteadyTimer(ros::WallDuration(0.01), [this](const ros::SteadyTimerEvent&) {
-      std::lock_guard<std::mutex> lock(mutex_);
-      if (!queue_.empty()) drainLocked();
-    });
+    // The timer runs only while a scan waits (drainLocked starts and stops it): running at
+    // 100 Hz all the time, it woke three threads (timer, callback manager, worker) four times
+    // between two 25 Hz scans that had their transforms on arrival.
+    queue_timer_ = nh.createSteadyTimer(
+        ros::WallDuration(0.01),
+        [this](const ros::SteadyTimerEvent&) {
+          std::lock_guard<std::mutex> lock(mutex_);
+          drainLocked();
+        },
+        false, false);
+    scan_sub_ = nh.subscribe("scan", 10, &LocalizerNodelet::onScan, this);
     NODELET_INFO("localizer: frames %s -> %s -> %s, transform_tolerance %.3f s, %s", global_frame_.c_str(),
                  odom_frame_.c_str(), base_frame_.c_str(), transform_tolerance_,
                  have_initial_ ? "initial pose from ~initial_pose_*" : "waiting for initialpose / global_localization");
@@ -569,6 +575,7 @@ class LocalizerNodelet : public nodelet::Nodelet {
     diag_rearm_ = true;
     const bool sim = ros::Time::isSimTime();
     if (!sim) tf_buffer_->clear();
+    old_tf_line_ = true;
     localizer_->resetClock();
     warn("clock_jump", "localizer: ROS time jumped back (scan stamp " + num(stamp) + " after " + num(newest) +
                            ", now " + num(now) + " after " + num(last_now_) + "): " +
@@ -591,6 +598,7 @@ class LocalizerNodelet : public nodelet::Nodelet {
       if (!filterReadyLocked()) return true;
       const std::string frame = stripSlash(m->header.frame_id);
       if (!laser_cache_.count(frame) && !tf_buffer_->canTransform(base_frame_, frame, ros::Time(0))) return false;
+      if (old_tf_line_ && !oldTfLineGoneLocked(stamp)) return false;
       return tf_buffer_->canTransform(odom_frame_, base_frame_, m->header.stamp);
     };
     auto expire = [&](const sensor_msgs::LaserScanConstPtr& m) {
@@ -602,12 +610,39 @@ class LocalizerNodelet : public nodelet::Nodelet {
                              " s (~scan_wait_max): " + err);
         return;
       }
+      if (old_tf_line_) {
+        drop("tf_odom", "dropping scan: after the clock jump back, no tf " + odom_frame_ + " -> " + base_frame_ +
+                            " of the new time line within " + num(waited) + " s (~scan_wait_max)");
+        return;
+      }
       tf_buffer_->canTransform(odom_frame_, base_frame_, m->header.stamp, &err);
       drop("tf_odom", "dropping scan: no tf " + odom_frame_ + " -> " + base_frame_ + " at the scan stamp " +
                           num(m->header.stamp.toSec()) + " within " + num(waited) + " s (~scan_wait_max): " + err);
     };
     auto take = [&](const sensor_msgs::LaserScanConstPtr& m) { processScanLocked(m); };
     queue_.drain(now, ready, take, expire);
+    if (queue_.empty())
+      queue_timer_.stop();
+    else
+      queue_timer_.start();
+  }
+
+  // Called with mutex_ held, after a clock jump back. Under use_sim_time the tf listener
+  // clears its buffer only when the next transform arrives after the jump: until then the
+  // buffer still holds the old time line, which covers the new line's first stamps too, and
+  // a scan of the new line would be composed with the odometry of the old one at the same
+  // stamp (a rostest saw a Tracking pose 1.9 m off, the distance driven in the 5 s the clock
+  // went back). The old line is gone once the newest odometry transform is no longer
+  // beyond this scan by more than a jump.
+  bool oldTfLineGoneLocked(double stamp) {
+    try {
+      const double newest = tf_buffer_->lookupTransform(odom_frame_, base_frame_, ros::Time(0)).header.stamp.toSec();
+      if (newest > stamp + queue_.config().jump_back) return false;
+    } catch (const tf2::TransformException&) {
+      return false;  // cleared and nothing of the new line yet
+    }
+    old_tf_line_ = false;
+    return true;
   }
 
   // Called with mutex_ held, with the transforms available.
@@ -797,6 +832,8 @@ class LocalizerNodelet : public nodelet::Nodelet {
   double last_now_ = 0.0;                             // ROS time at the last scan (for the warning)
   std::string odom_frame_, base_frame_, global_frame_;
   double transform_tolerance_ = 0.1;
+  // A clock jump back was seen and the tf buffer may still hold the old time line.
+  bool old_tf_line_ = false;
   bool tf_broadcast_ = true, first_map_only_ = false, publish_map_ = true;
   // ~initial_pose_* (have_initial_), an initialpose received before the map (have_pending_msg_),
   // and how the filter was last initialised (re-applied when a new map arrives before a scan).
