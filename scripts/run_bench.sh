@@ -26,7 +26,7 @@ if [ ! -f "$FRAMES/.done" ]; then
   "$ROOT/.venv/bin/python" "$ROOT/test/bench/sim_frames.py" "$FRAMES" --frames 120 >/dev/null
   touch "$FRAMES/.done"
 fi
-echo "== vision speed levers: levers_on (decimation 2 + band 24 px) vs levers_off (the default: full-resolution whole-ROI search) vs paper vs each lever alone, $N frames per set =="
+echo "== vision speed levers: levers_on (the defaults: decimation 2 + band 24 px) vs levers_off (full-resolution whole-ROI search) vs paper vs each lever alone, $N frames per set =="
 "$BUILD/devel/lib/composite_nav/bench_vision" compare "$N" "$FRAMES/strong_light" "$FRAMES/waterlogged" \
   >"$ROOT/results/bench_vision_levers.csv"
 /usr/bin/python3 - "$ROOT/results/bench_vision_levers.csv" <<'PY'

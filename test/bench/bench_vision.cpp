@@ -7,9 +7,9 @@
 //
 // Usage: bench_vision compare [frames=300] [--only CONFIG] [sim_dir ...]
 // The speed levers against the pipeline without them, in the same run on the same frames:
-// the improved variant with both levers on ("levers_on": decimation 2, track_band_px 24), the
-// same with both off ("levers_off": the full-resolution whole-ROI search, the shipped
-// default and the baseline of the ratios), the paper preset, and each lever alone
+// the improved variant with both levers on ("levers_on": decimation 2, track_band_px 24, the
+// shipped defaults), the same with both off ("levers_off": the full-resolution whole-ROI
+// search, the baseline of the ratios), the paper preset, and each lever alone
 // (decimation2, band24). The frames are processed in order as a sequence (the band search
 // carries state), each frame by every configuration in turn (rotating who goes first), so
 // machine load hits them alike. Frame sets: 20 synthetic renders (poses stepping across the
@@ -134,7 +134,7 @@ int compare(int n, const std::vector<std::string>& dirs, const std::string& only
     base.expected_width = fs.expected_width;
     base.nav_line = fs.nav_line;
     // levers_off: the improved variant with both levers off (the full-resolution whole-ROI
-    // search, as shipped, the baseline); levers_on: both on.
+    // search, the baseline); levers_on: both on (the shipped defaults).
     VisionParams off = visionPreset(Variant::Improved, base);
     off.decimation = 1;
     off.track_band_px = 0;
@@ -241,7 +241,12 @@ int main(int argc, char** argv) {
     if (*model == DistortionModel::Equidistant) lens.D = {0.02, -0.01, 0.0, 0.0};
   }
   const bool distorted = lens.hasDistortion();
-  VisionPipeline pipe(VisionParams{}, lens);
+  // The stage table compares the same steps as the Python baseline: the full-resolution,
+  // whole-ROI search (the speed levers, on by default, are measured by `compare`).
+  VisionParams full;
+  full.decimation = 1;
+  full.track_band_px = 0;
+  VisionPipeline pipe(full, lens);
   // The 20 bench poses cycled.
   std::vector<cv::Mat> frames;
   for (int i = 0; i < 20; ++i) frames.push_back(renderSyntheticAisle(cam, benchAisle(i)));

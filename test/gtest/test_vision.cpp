@@ -781,6 +781,39 @@ TEST(VisionLevers, DecimatedSearchIsNotFooledByAnAliasedCageMesh) {
     }
 }
 
+// Disabled: not met by the shipped decimated search (a known limitation, doc/VISION.md).
+TEST(VisionLevers, DISABLED_DecimatedSearchKeepsLowContrastEdgesTheFullSearchFinds) {
+  // Sharp floor/cage boundaries of low contrast (floor 170, cage 100-108 grey levels: a cage
+  // face lit by the sun, a pale floor), gamma off. A step stays a step on a decimated image:
+  // its gradient there is no larger than at full resolution, while the Canny thresholds are
+  // d times larger there (against soft reflections, the test above). On these renders the
+  // full search finds both edges down to 62 levels of contrast, the decimated search
+  // neither edge below about 70 (no_edges or no_left_edge). The test asks the decimated
+  // search to find every boundary the full search finds, within 2 px of the truth. A Canny
+  // at full resolution pooled onto the decimated map for Hough passes it, but over the house
+  // family it gave a larger fused error than this search in every kind (doc/VISION.md).
+  CameraModel cam;
+  VisionParams full = leversOff();
+  full.gamma_enabled = false;
+  VisionParams fast = full;
+  fast.decimation = 2;
+  int k = 0;
+  for (int cage : {100, 104, 108})
+    for (double robot_y : {-0.15, 0.1}) {
+      SyntheticAisle a;
+      a.cage_grey = cage;
+      a.robot_y = robot_y;
+      a.seed = static_cast<unsigned>(++k);
+      const cv::Mat img = renderSyntheticAisle(cam, a);
+      const VisionResult rf = VisionPipeline(full, cam).process(img), rd = VisionPipeline(fast, cam).process(img);
+      SCOPED_TRACE("cage grey " + std::to_string(cage) + " y " + std::to_string(robot_y));
+      ASSERT_TRUE(rf.valid) << rf.reason;
+      ASSERT_TRUE(rd.valid) << rd.reason;
+      EXPECT_LT(edgeGap(rd.left_edge, trueEdge(cam, a, true)), 2.0);
+      EXPECT_LT(edgeGap(rd.right_edge, trueEdge(cam, a, false)), 2.0);
+    }
+}
+
 TEST(VisionLevers, DecimatedSearchIgnoresSlopesTheFullSearchIgnores) {
   // A soft bright streak on the floor (a lamp's reflection in a puddle): a Gaussian ridge
   // of 70 grey levels and sigma 4 px along a steep image line between the edges (rows
