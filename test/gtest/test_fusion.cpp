@@ -356,7 +356,10 @@ TEST(Consistency, TheExcessVarianceByConstruction) {
 // and the fused offset and yaw within 1 cm / 10 mrad of the truth on average. Without the
 // check the fixed weights give the laser 11 % and the test fails.
 TEST(Consistency, AConfidentlyWrongLaserIsOutweighedByAConsistentVision) {
-  const NavigationParams p = navigationPreset(Variant::Improved);
+  // A vision rated at 5 mm: with the precision prior alone the laser keeps more than 5 % of
+  // the share there, so the check is what must make the difference.
+  NavigationParams p = navigationPreset(Variant::Improved);
+  p.vision_lateral_std = 0.005;
   ASSERT_TRUE(p.laser_consistency_check);
   ASSERT_FALSE(p.noise_estimation);
   NavigationParams off = p;
