@@ -30,7 +30,7 @@ find_package(costmap_2d QUIET)
 
 catkin_python_setup()
 
-add_message_files(FILES AisleObservation.msg LocalizerStatus.msg FusionState.msg)
+add_message_files(FILES AisleObservation.msg LocalizerStatus.msg FusionState.msg AisleAhead.msg)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 generate_dynamic_reconfigure_options(cfg/Vision.cfg cfg/Localizer.cfg cfg/Fusion.cfg)
 # The .cfg files read the parameter tables (cfg/param_table.py): a changed table regenerates them.

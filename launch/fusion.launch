@@ -14,6 +14,7 @@
   <arg name="cmd_vel" default="/cmd_vel" doc="e.g. /composite_nav/cmd_vel for a twist_mux"/>
   <arg name="cmd_vel_in" default="/composite_nav/cmd_vel_in" doc="upstream planner command (wrapper mode)"/>
   <arg name="fusion" default="/composite_nav/fusion"/>
+  <arg name="aisle_ahead" default="/composite_nav/aisle_ahead" doc="latched composite_nav/AisleAhead for the vision"/>
   <arg name="mode" default="0" doc="0 fusion, 1 vision_only, 2 laser_only"/>
   <arg name="reliability_model" default="" doc="0 paper, 1 improved; empty: the variant's"/>
   <arg name="wrapper_mode" default="false"/>
@@ -29,6 +30,7 @@
     <remap from="cmd_vel" to="$(arg cmd_vel)"/>
     <remap from="cmd_vel_in" to="$(arg cmd_vel_in)"/>
     <remap from="fusion" to="$(arg fusion)"/>
+    <remap from="aisle_ahead" to="$(arg aisle_ahead)"/>
     <rosparam if="$(eval params != '')" command="load" file="$(arg params)"/>
     <param name="route_file" value="$(arg route_file)"/>
     <param name="mode" value="$(arg mode)"/>

@@ -19,7 +19,7 @@
   <arg name="cmd_vel" default="/cmd_vel" doc="/composite_nav/cmd_vel for a twist_mux"/>
   <arg name="wrapper_mode" default="false" doc="true: correct cmd_vel_in from an upstream planner"/>
   <arg name="cmd_vel_in" default="/composite_nav/cmd_vel_in"/>
-  <arg name="nav_line" default="0" doc="vision: 0 left, 1 right (both lines are published; the route picks)"/>
+  <arg name="nav_line" default="0" doc="vision: 0 left, 1 right, until the fusion announces the first aisle on aisle_ahead (both lines are published; the route picks)"/>
   <!-- Camera mounting in base_link (doc/CONVENTIONS.md) -->
   <arg name="cam_x" default="0.20"/>
   <arg name="cam_y" default="0.0"/>

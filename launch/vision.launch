@@ -12,6 +12,8 @@
   <arg name="camera_info" default="/camera/color/camera_info" doc="K, D and distortion_model of that image"/>
   <arg name="observation" default="/composite_nav/aisle_observation"/>
   <arg name="debug_image" default="/composite_nav/vision_debug"/>
+  <arg name="aisle_ahead" default="/composite_nav/aisle_ahead" doc="the fusion's announcement of the aisle ahead (width, line)"/>
+  <arg name="follow_route" default="true" doc="pair edges for the announced aisle's width (false: expected_width throughout)"/>
   <arg name="base_frame" default="base_link"/>
   <arg name="nav_line" default="0" doc="0 left, 1 right"/>
   <arg name="variant" default="improved" doc="improved | paper: edge rule and yaw preset (README)"/>
@@ -29,8 +31,10 @@
     <remap from="camera_info" to="$(arg camera_info)"/>
     <remap from="aisle_observation" to="$(arg observation)"/>
     <remap from="vision_debug" to="$(arg debug_image)"/>
+    <remap from="aisle_ahead" to="$(arg aisle_ahead)"/>
     <param name="base_frame" value="$(arg base_frame)"/>
     <param name="nav_line" value="$(arg nav_line)"/>
+    <param name="follow_route" value="$(arg follow_route)"/>
     <param name="variant" value="$(arg variant)"/>
     <param name="cam_x" value="$(arg cam_x)"/>
     <param name="cam_y" value="$(arg cam_y)"/>

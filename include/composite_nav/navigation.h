@@ -288,6 +288,14 @@ class Navigator {
 
   int leg() const { return leg_; }
   bool done() const { return leg_ >= static_cast<int>(route_.size()); }
+  /**
+   * The aisle the camera is in or heading for: index into route() of the current leg when it
+   * is an aisle, else of the next aisle leg after the current one; -1 when no aisle is left.
+   * Its width is the one the vision should pair edges for (VisionParams::expected_width):
+   * aisles of one route may differ in width, and a pair that fits the previous aisle's width
+   * is rejected in the next one. Changes only when leg() does.
+   */
+  int aisleAhead() const;
 
  private:
   /// The current leg's geometry, computed once per step.

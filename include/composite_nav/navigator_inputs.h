@@ -41,6 +41,17 @@ VisionParams visionPreset(Variant v, VisionParams base = VisionParams{});
 NavigationParams navigationPreset(Variant v, NavigationParams base = NavigationParams{});
 
 /**
+ * The vision's parameters for the aisle the robot is in or heading for
+ * (Navigator::aisleAhead): `base` with that aisle's `width` (m) as expected_width and its
+ * navigation line as nav_line; validated (throws std::invalid_argument for a width outside
+ * expected_width's range). Aisles of one route differ in width, and a pair of edges that
+ * fits one aisle's width is rejected, and rated unreliable, in another: the vision nodelet
+ * applies this when the fusion nodelet announces the next aisle (topic aisle_ahead, Vision.cfg
+ * follow_route), the Python closed loop whenever Navigator::aisleAhead changes.
+ */
+VisionParams visionParamsForAisle(VisionParams base, double width, NavLine line);
+
+/**
  * One camera frame's result -> the navigator's vision input.
  * `yaw_mode` is the mode the vision ran with: LookAhead gives each navigation line its own
  * look-ahead yaw; Line (eq. 7) gives both lines the eq. 7 yaw of the configured line (the

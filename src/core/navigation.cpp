@@ -366,6 +366,12 @@ bool Navigator::updateProgress(const YawSample& ls, double laser_along, const Pa
   return false;
 }
 
+int Navigator::aisleAhead() const {
+  for (int i = std::max(leg_, 0); i < static_cast<int>(route_.size()); ++i)
+    if (route_[i].kind == RouteLeg::Kind::Aisle) return i;
+  return -1;
+}
+
 // Rule: on a transit that leads straight into the next aisle (leadsInto), the camera already
 // looks down that aisle once the robot faces along it (by the laser's heading): that aisle's
 // vision may be used. Right after a corner the camera still faces the cross aisle, and what

@@ -1,6 +1,7 @@
 #include "composite_nav/navigator_inputs.h"
 
 #include <stdexcept>
+#include <string>
 
 namespace composite_nav {
 
@@ -22,6 +23,15 @@ VisionParams visionPreset(Variant v, VisionParams p) {
     p.decimation = 1;
     p.track_band_px = 0.0;
   }
+  return p;
+}
+
+VisionParams visionParamsForAisle(VisionParams p, double width, NavLine line) {
+  // 0 would mean "unknown" to the vision; an aisle always has a width.
+  if (!(width > 0)) throw std::invalid_argument("aisle width must be > 0 m, got " + std::to_string(width));
+  p.expected_width = width;
+  p.nav_line = line;
+  p.validate();
   return p;
 }
 

@@ -5,6 +5,7 @@
 // core on a ROS-time timer (so it works with /clock) under one mutex, and publishes.
 // Hostile input (doc/FUSION.md, "Bad input and faults") is refused here, before the core
 // sees it: every refusal is counted per cause and logged once per cause per 5 s.
+#include <composite_nav/AisleAhead.h>
 #include <composite_nav/AisleObservation.h>
 #include <composite_nav/FusionConfig.h>
 #include <composite_nav/FusionState.h>
@@ -85,6 +86,9 @@ class FusionNodelet : public nodelet::Nodelet {
                  navigator_->route().size());
     cmd_pub_ = nh.advertise<geometry_msgs::Twist>("cmd_vel", 5);
     state_pub_ = nh.advertise<FusionState>("fusion", 10);
+    // Latched: a vision nodelet started later still learns the aisle it is in. The first
+    // control step announces the first aisle.
+    aisle_pub_ = nh.advertise<AisleAhead>("aisle_ahead", 1, true);
 
     diag_.setHardwareID("composite_nav_fusion");
     diag_.add("fusion", this, &FusionNodelet::diagnose);
@@ -345,6 +349,7 @@ class FusionNodelet : public nodelet::Nodelet {
       navigator_->setSpeed(NAN);
     }
     const NavOutput out = navigator_->step(now, dt);
+    announceAisle(now);
 
     double v = out.v, w = out.w;
     std::string reason = std::string(phaseName(out.phase)) + ": " + out.reason;
@@ -430,6 +435,22 @@ class FusionNodelet : public nodelet::Nodelet {
     state_pub_.publish(st);
   }
 
+  // Called with mutex_ held: publishes the aisle ahead when it
+  // is not the one last announced (a new leg, a restarted route). Nothing when no aisle is
+  // left: the vision keeps the last width.
+  void announceAisle(double now) {
+    const int a = navigator_->aisleAhead();
+    if (a < 0 || a == announced_aisle_) return;
+    const RouteLeg& leg = navigator_->route()[a];
+    AisleAhead msg;
+    msg.header.stamp.fromSec(now);
+    msg.leg = a;
+    msg.width = leg.width;
+    msg.nav_line = leg.line == NavLine::Left ? AisleObservation::LINE_LEFT : AisleObservation::LINE_RIGHT;
+    aisle_pub_.publish(msg);
+    announced_aisle_ = a;
+  }
+
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& stat) {
     std::lock_guard<std::mutex> lock(mutex_);
     const double now = ros::Time::now().toSec();
@@ -492,7 +513,8 @@ class FusionNodelet : public nodelet::Nodelet {
            laser_dropped_ = 0, odom_dropped_ = 0, cmd_in_dropped_ = 0, steps_ = 0, reconfigure_count_ = 0,
            rejected_ = 0, time_jumps_ = 0;
 
-  ros::Publisher cmd_pub_, state_pub_;
+  ros::Publisher cmd_pub_, state_pub_, aisle_pub_;
+  int announced_aisle_ = -1;  // route index last published on aisle_ahead
   ros::Subscriber vision_sub_, laser_sub_, odom_sub_, cmd_in_sub_;
   ros::Timer timer_, diag_timer_;
   ros::WallTime cmd_wall_;  // when the last cmd_vel was published (latency debug log)

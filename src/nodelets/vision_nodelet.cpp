@@ -3,6 +3,7 @@
 // this file converts messages, checks input, and guards the pipeline with a mutex. Hostile
 // input (doc/VISION.md, "Bad input and faults") is refused here: every refusal is counted
 // per cause and logged once per cause per 5 s.
+#include <composite_nav/AisleAhead.h>
 #include <composite_nav/AisleObservation.h>
 #include <composite_nav/VisionConfig.h>
 #include <cv_bridge/cv_bridge.h>
@@ -15,8 +16,10 @@
 #include <ros/ros.h>
 #include <sensor_msgs/image_encodings.h>
 
+#include <cmath>
 #include <memory>
 #include <mutex>
+#include <string>
 
 #include "composite_nav/navigator_inputs.h"
 #include "composite_nav/ros/conversions.h"
@@ -91,6 +94,42 @@ class VisionNodelet : public nodelet::Nodelet {
 
     info_sub_ = nh.subscribe("camera_info", 5, &VisionNodelet::onCameraInfo, this);
     image_sub_ = it_->subscribe("image", 5, &VisionNodelet::onImage, this);
+    aisle_sub_ = nh.subscribe("aisle_ahead", 2, &VisionNodelet::onAisleAhead, this);
+  }
+
+  // Called with mutex_ held: the config's parameters, with the announced aisle's width and
+  // line when follow_route is on and an aisle was announced.
+  VisionParams effectiveParams(const VisionConfig& config) const {
+    const VisionParams p = paramsFromConfig(config);
+    if (!config.follow_route || !have_aisle_) return p;
+    return visionParamsForAisle(p, aisle_width_, aisle_line_);
+  }
+
+  void onAisleAhead(const AisleAheadConstPtr& msg) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    rosNow();
+    // A width the vision cannot pair for is refused, not clamped: the width in force stays.
+    ros_conv::InputProblem problem;
+    if (!std::isfinite(msg->width) || msg->width <= 0.0 || msg->width > 5.0)
+      problem = {"width out of range", "width " + std::to_string(msg->width) + " m, expected (0, 5]"};
+    else if (msg->nav_line != AisleObservation::LINE_LEFT && msg->nav_line != AisleObservation::LINE_RIGHT)
+      problem = {"unknown nav_line", "nav_line " + std::to_string(msg->nav_line)};
+    if (!problem.ok()) {
+      drop("aisle_ahead", aisle_sub_.getTopic(), problem);
+      ++dropped_;
+      return;
+    }
+    have_aisle_ = true;
+    aisle_width_ = msg->width;
+    aisle_line_ = msg->nav_line == AisleObservation::LINE_LEFT ? NavLine::Left : NavLine::Right;
+    ++aisles_;
+    if (!config_.follow_route) return;
+    try {
+      pipeline_->setParams(effectiveParams(config_));
+    } catch (const std::exception& e) {
+      drop("aisle_ahead", aisle_sub_.getTopic(), {"refused by the vision parameters", e.what()});
+      ++dropped_;
+    }
   }
 
   void onReconfigure(VisionConfig& config, uint32_t /*level*/) {
@@ -100,7 +139,7 @@ class VisionNodelet : public nodelet::Nodelet {
       // doubles are the node's, not VisionParams').
       const ros_conv::InputProblem d = ros_conv::checkConfigDoubles(config);
       if (!d.ok()) throw std::invalid_argument(d.detail);
-      const VisionParams p = paramsFromConfig(config);
+      const VisionParams p = effectiveParams(config);
       p.validate();
       CameraModel cam = camera_;
       mountingFromConfig(config, &cam);
@@ -269,6 +308,8 @@ class VisionNodelet : public nodelet::Nodelet {
     stat.add("valid fraction", valid_frac);
     stat.add("messages dropped", dropped_);
     stat.add("last reliability", last_reliability_);
+    stat.add("expected width in use (m)", pipeline_->params().expected_width);
+    stat.add("aisles announced", aisles_);
     stat.add("reconfigures applied", reconfigure_count_);
     stat.add("reconfigures rejected", rejected_);
     stat.add("time jumps back", time_jumps_);
@@ -281,6 +322,10 @@ class VisionNodelet : public nodelet::Nodelet {
   CameraModel camera_;
   Eigen::Matrix3d H_given_ = Eigen::Matrix3d::Identity();
   bool have_H_ = false, use_mounting_ = true, have_info_ = false;
+  // The last aisle announced on aisle_ahead (used when config_.follow_route).
+  bool have_aisle_ = false;
+  double aisle_width_ = 0.0;
+  NavLine aisle_line_ = NavLine::Left;
   std::string base_frame_;
   VisionConfig config_;  // the last accepted configuration
   ros_conv::StampGate gate_{true};  // images: a repeated stamp is a duplicate
@@ -288,12 +333,13 @@ class VisionNodelet : public nodelet::Nodelet {
   ros_conv::CauseCounter drops_{kLogPeriod};
   std::string last_reason_ = "none";
   double last_reliability_ = 0.0;
+  uint64_t aisles_ = 0;
   uint64_t processed_ = 0, valid_ = 0, dropped_ = 0, reconfigure_count_ = 0, rejected_ = 0, time_jumps_ = 0;
 
   std::unique_ptr<image_transport::ImageTransport> it_;
   image_transport::Subscriber image_sub_;
   image_transport::Publisher debug_pub_;
-  ros::Subscriber info_sub_;
+  ros::Subscriber info_sub_, aisle_sub_;
   ros::Publisher obs_pub_;
   diagnostic_updater::Updater diag_;
   ros::Timer diag_timer_;

@@ -52,6 +52,7 @@ void bindControl(py::module_& m) {
   m.def("variant_from_string", &variantFromString);
   m.def("vision_preset", &visionPreset, py::arg("variant"), py::arg("base") = VisionParams{});
   m.def("navigation_preset", &navigationPreset, py::arg("variant"), py::arg("base") = NavigationParams{});
+  m.def("vision_params_for_aisle", &visionParamsForAisle, py::arg("base"), py::arg("width"), py::arg("line"));
   m.def("vision_input", &visionInput, py::arg("result"), py::arg("stamp"), py::arg("yaw_mode"));
   m.def("laser_input", &laserInput, py::arg("estimate"));
   m.def("laser_reliability_paper", &laserReliabilityPaper, py::arg("laser"), py::arg("params"));
@@ -132,6 +133,7 @@ void bindControl(py::module_& m) {
       .def_property_readonly("yaw_rate", &Navigator::yawRate)
       .def("step", &Navigator::step, py::arg("now"), py::arg("dt"))
       .def_property_readonly("leg", &Navigator::leg)
+      .def_property_readonly("aisle_ahead", &Navigator::aisleAhead)
       .def_property_readonly("done", &Navigator::done);
   py::class_<PlanPose>(m, "PlanPose").def_readonly("x", &PlanPose::x).def_readonly("y", &PlanPose::y).def_readonly("yaw", &PlanPose::yaw);
   m.def("fused_line_plan", &fusedLinePlan, py::arg("heading_error"), py::arg("lateral"), py::arg("length"),

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <vector>
 
 #include "composite_nav/angles.h"
 #include "composite_nav/navigation.h"
@@ -803,6 +804,40 @@ TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   // driving -x: the right line is at +y).
   EXPECT_NEAR(r.x, 0.0, 0.3);
   EXPECT_NEAR(r.y, 3.2, 0.05);
+}
+
+TEST(Navigation, AisleAheadIsTheCurrentAisleOrTheOneTheTransitLeadsTo) {
+  NavigationParams p;
+  RouteLeg a1 = aisle(8);
+  RouteLeg a2;
+  a2.x0 = 8;
+  a2.y0 = 3.0;
+  a2.x1 = 0;
+  a2.y1 = 3.0;
+  a2.width = 1.6;
+  a2.line = NavLine::Right;
+  Navigator nav(p, {a1, transit(8, 0.2, 8, 3.2), a2});
+  Robot r;
+  r.y = 0.2;
+  const double dt = 0.05;
+  std::vector<int> seen(3, -2);  // aisleAhead on each leg (one value per leg)
+  for (int i = 0; i < 3000 && !nav.done(); ++i) {
+    const double t = i * dt;
+    feed(nav, r, t);
+    const int leg = nav.leg();
+    const int ahead = nav.aisleAhead();
+    if (seen[leg] == -2) seen[leg] = ahead;
+    EXPECT_EQ(ahead, seen[leg]) << "changed within leg " << leg << " at t " << t;
+    const NavOutput o = nav.step(t, dt);
+    r.move(o.v, o.w, dt);
+  }
+  ASSERT_TRUE(nav.done());
+  EXPECT_EQ(seen, (std::vector<int>{0, 2, 2}));
+  EXPECT_EQ(nav.aisleAhead(), -1);
+  EXPECT_DOUBLE_EQ(nav.route()[2].width, 1.6);
+  // A route that starts on a transit: the aisle it leads to.
+  Navigator from_transit(p, {transit(-2, 0.2, 0, 0.2), aisle(8)});
+  EXPECT_EQ(from_transit.aisleAhead(), 1);
 }
 
 TEST(Navigation, ImprovedLaserReliabilityIgnoresAlongTrackSpread) {

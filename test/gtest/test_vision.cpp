@@ -199,6 +199,35 @@ TEST(Vision, ImprovedReliabilityFollowsEdgeGeometry) {
   EXPECT_DOUBLE_EQ(pipe.process(img).reliability, off.reliability_paper);
 }
 
+TEST(Vision, ParamsForTheAisleAheadPairForItsWidth) {
+  // A route of two aisles, 1.6 m then 1.0 m. Kept at the first aisle's width, the vision
+  // rates the second aisle's (correct) pair 0 and the fusion gives it no share; with the
+  // second aisle's width (as the fusion announces it) the pair is rated ~1 again.
+  CameraModel cam;
+  SyntheticAisle a;
+  a.width = 1.0;
+  a.robot_y = a.width / 2 - a.width / 3;
+  const cv::Mat img = renderSyntheticAisle(cam, a);
+  VisionPipeline pipe(visionParamsForAisle(VisionParams{}, 1.6, NavLine::Left), cam);
+  const VisionResult stale = pipe.process(img);
+  EXPECT_LT(stale.reliability, 0.05);
+  const VisionParams next = visionParamsForAisle(pipe.params(), 1.0, NavLine::Right);
+  EXPECT_DOUBLE_EQ(next.expected_width, 1.0);
+  EXPECT_EQ(next.nav_line, NavLine::Right);
+  EXPECT_EQ(next.canny_low, pipe.params().canny_low);  // everything else kept
+  pipe.setParams(next);
+  const VisionResult fresh = pipe.process(img);
+  ASSERT_TRUE(fresh.valid) << fresh.reason;
+  EXPECT_GT(fresh.reliability, 0.8);
+  EXPECT_NEAR(fresh.aisle_width, 1.0, 0.05);
+  // The line reported is the announced one: the right line lies 1/3 of the width right of
+  // the centre, the robot drives the left one, 1/3 of the width left of it.
+  EXPECT_NEAR(fresh.lateral_offset, a.width / 3, 0.03);
+  // An aisle always has a width; 0 would mean "unknown" to the vision.
+  for (double w : {0.0, -1.0, std::nan(""), 6.0})
+    EXPECT_THROW(visionParamsForAisle(VisionParams{}, w, NavLine::Left), std::invalid_argument) << w;
+}
+
 TEST(Vision, RejectsWrongImagesAndParams) {
   CameraModel cam;
   VisionPipeline pipe(VisionParams{}, cam);

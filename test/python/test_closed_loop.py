@@ -97,3 +97,27 @@ def test_vision_overrides_reach_the_vision():
     assert runs[0].gt.tobytes() != runs[2].gt.tobytes()
     with pytest.raises(ValueError, match="no_such_field"):
         cl.run(cl.RunConfig("nominal", "vision_only", seed=3, length=3.0, vis_overrides={"no_such_field": 1}))
+
+
+def test_the_vision_pairs_for_the_aisle_ahead():
+    # A generated mixed house whose two aisles differ in width: on every leg the vision's
+    # expected_width is that of the aisle the navigator is in or heading for (the vision
+    # nodelet's follow_route), and it stays the first aisle's with follow_route off.
+    # laser_only: the loop's bookkeeping is the same in every mode, without rendering.
+    scenario = "family:mixed:112"
+    legs = _core.Navigator(cl.nav_params("laser_only", "improved"), cl.load_scenario(scenario).route_spec).route
+    aisles = [i for i, leg in enumerate(legs) if leg.kind == _core.LegKind.Aisle]
+    assert len({legs[i].width for i in aisles}) > 1, "the test needs aisles of different widths"
+    r = cl.run(cl.RunConfig(scenario, "laser_only", seed=0))
+    assert r.route_done
+    seen = r.log["vision_expected_width"]
+    for k in range(len(legs)):
+        on_leg = seen[r.log["leg"] == k]
+        if not len(on_leg):
+            continue
+        ahead = next(i for i in aisles if i >= k)
+        assert set(on_leg.tolist()) == {legs[ahead].width}, f"leg {k}"
+    fixed = cl.run(cl.RunConfig(scenario, "laser_only", seed=0, follow_route=False))
+    assert fixed.log["vision_expected_width"] == pytest.approx(legs[aisles[0]].width, abs=1e-9)
+    explicit = cl.run(cl.RunConfig(scenario, "laser_only", seed=0, vis_overrides={"expected_width": 0.0}))
+    assert set(explicit.log["vision_expected_width"].tolist()) == {0.0}

@@ -29,6 +29,8 @@ so the checker's schedule (its start, its reconfigure times, its end) survives t
     image_bad_size       one extra image whose data is shorter than step x height
     image_future         one frame stamped 1e6 s ahead
     camera_info          window: camera_info with `field` (fx, fy, cx, cy) set to `value`
+    aisle_ahead          one composite_nav/AisleAhead with `width` and `nav_line` (as the fusion
+                         nodelet announces the next aisle; the frame's aisle is 1.2 m wide)
     clock_jump           as above
 ~cmd_in [v, w]: the wrapper's cmd_vel_in outside `cmd_in` windows (fusion mode), 20 Hz.
 ~duration: then exit. Python 3.8-compatible.
@@ -190,6 +192,7 @@ def vision_mode(schedule, clock, duration, pub_clock, pub_gt):
     from sensor_msgs.msg import CameraInfo, Image
 
     from composite_nav import _core
+    from composite_nav.msg import AisleAhead
     from composite_nav.sim.camera import camera_info_fields
 
     rate = rospy.get_param("~rate", 10.0)
@@ -202,6 +205,7 @@ def vision_mode(schedule, clock, duration, pub_clock, pub_gt):
     frame = np.ascontiguousarray(_core.render_synthetic_aisle(cam, a)[:, :, 0]).tobytes()
     pub_img = rospy.Publisher("image", Image, queue_size=20)
     pub_info = rospy.Publisher("camera_info", CameraInfo, queue_size=20)
+    pub_aisle = rospy.Publisher("aisle_ahead", AisleAhead, queue_size=5)
     every = int(round(1.0 / (rate * DT)))
     st = {"n": 0, "duplicate": False}
 
@@ -245,11 +249,17 @@ def vision_mode(schedule, clock, duration, pub_clock, pub_gt):
                 pub_img.publish(image(now + 0.001, data=frame[:-100]))
             elif e["what"] == "image_future":
                 pub_img.publish(image(now + 1e6))
+            elif e["what"] == "aisle_ahead":
+                m = AisleAhead()
+                m.header.stamp = rospy.Time.from_sec(now)
+                m.leg, m.width, m.nav_line = int(e.get("leg", 0)), float(e["width"]), int(e["nav_line"])
+                pub_aisle.publish(m)
 
     def wait():
         wall = time.time()
         while not rospy.is_shutdown() and time.time() - wall < 20 and (
-                pub_img.get_num_connections() < 1 or pub_info.get_num_connections() < 1):
+                pub_img.get_num_connections() < 1 or pub_info.get_num_connections() < 1
+                or pub_aisle.get_num_connections() < 1):
             pub_clock.publish(Clock(clock=rospy.Time.from_sec(T0)))
             time.sleep(0.05)
         time.sleep(0.5)  # image_transport's subscriber may connect a moment after the topic shows

@@ -50,6 +50,10 @@ class RunConfig:
     sim_overrides: Dict[str, float] = field(default_factory=dict)  # e.g. {"glare.intensity": 20}
     loc_overrides: Dict[str, float] = field(default_factory=dict)  # LocalizerParams fields, e.g. {"likelihood_power": 1.0}
     vis_overrides: Dict[str, float] = field(default_factory=dict)  # VisionParams fields, e.g. {"decimation": 2}
+    # The vision pairs edges for the width of the aisle the navigator is in or heading for
+    # (as the vision nodelet with follow_route); False, or an expected_width in vis_overrides:
+    # one width for the whole run (the first aisle's, or the override).
+    follow_route: bool = True
     record: bool = False             # keep what the navigator consumed, in the fusion nodelet's terms (RunResult.records)
 
 
@@ -183,6 +187,19 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     loc.init_gaussian(x0, y0, a0, 0.1 ** 2, 0.1 ** 2, math.radians(3) ** 2)
     nav = _core.Navigator(nav_params(cfg.mode, cfg.variant, cfg.nav_overrides), sc.route_spec)
     nav_legs = nav.route  # expanded: transits with way points are straight legs now
+    follow = cfg.follow_route and "expected_width" not in cfg.vis_overrides
+    vision_aisle = -1
+
+    def follow_aisle():
+        # The vision nodelet's follow_route: a new aisle ahead -> its width and line.
+        nonlocal vp, vision_aisle
+        a = nav.aisle_ahead
+        if follow and a >= 0 and a != vision_aisle:
+            vp = _core.vision_params_for_aisle(vp, nav_legs[a].width, nav_legs[a].line)
+            vision.set_params(vp)
+            vision_aisle = a
+
+    follow_aisle()  # the route's first aisle (its width as the route gives it)
     aisle_index = [i for i, leg in enumerate(nav_legs) if leg.kind == _core.LegKind.Aisle]
     assert len(aisle_index) == len(route), "the simulator's aisles are the route's aisles"
     las = sim.laser
@@ -223,6 +240,7 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             nav.set_yaw_rate(s.odom_twist[1])
             nav.set_speed(s.odom_twist[0])
             o = nav.step(t, ctrl_dt)
+            follow_aisle()
             v, w = o.v, o.w
             if math.hypot(s.gt_pose[0] - anchor[1][0], s.gt_pose[1] - anchor[1][1]) > 0.01:
                 anchor = (t, s.gt_pose)
@@ -233,7 +251,7 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
             rows.append((t, *s.gt_pose, o.v, o.w, o.yaw_vision, o.yaw_laser, o.yaw_fused, o.weight_vision,
                          o.weight_laser, float(o.fused_valid), float(int(o.phase)), float(o.vision_gated),
                          float(o.laser_gated), float(o.leg), o.share_vision, o.std_vision_yaw, o.std_laser_yaw, o.lateral_vision,
-                         o.lateral_laser, o.lateral_fused, o.laser_excess_std))
+                         o.lateral_laser, o.lateral_fused, o.laser_excess_std, vp.expected_width))
             if rec is not None:
                 rec["steps"].append(SimpleNamespace(now=t, dt=ctrl_dt, yaw_rate=s.odom_twist[1], speed=s.odom_twist[0],
                                                     vision_stamp=last_vision,
@@ -245,7 +263,7 @@ def run(cfg: RunConfig, progress: Optional[Callable[[float], None]] = None) -> R
     names = ["t", "x", "y", "yaw", "v", "w", "yaw_vision", "yaw_laser", "yaw_fused", "weight_vision",
              "weight_laser", "fused_valid", "phase", "vision_gated", "laser_gated", "leg", "share_vision",
              "std_vision_yaw", "std_laser_yaw", "lateral_vision", "lateral_laser", "lateral_fused",
-             "laser_excess_std"]
+             "laser_excess_std", "vision_expected_width"]
     log = {n: a[:, i] for i, n in enumerate(names)}
     xy = a[:, 1:3]
     # Lateral / angular deviation of each sample from the aisle leg it belongs to; samples
