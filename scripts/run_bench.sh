@@ -32,11 +32,11 @@ echo "== vision speed levers: levers_on (the defaults: decimation 2 + band 24 px
 /usr/bin/python3 - "$ROOT/results/bench_vision_levers.csv" <<'PY'
 import csv, sys
 rows = list(csv.DictReader(open(sys.argv[1])))
-print(f"{'set':13s} {'config':10s} {'median':>8s} {'p99':>8s} {'off/this':>8s} {'p99 off/this':>12s} {'tracked':>7s} "
+print(f"{'set':13s} {'config':10s} {'median':>8s} {'p99':>8s} {'off/this':>8s} {'p99 off/this':>12s} {'tracked':>7s} {'full':>7s} "
       f"{'yaw RMSE':>9s} {'lat RMSE':>8s} {'R impr.':>7s}")
 for r in rows:
     print(f"{r['set']:13s} {r['config']:10s} {float(r['median_ms']):6.3f}ms {float(r['p99_ms']):6.3f}ms "
-          f"{float(r['median_ratio']):7.2f}x {float(r['p99_ratio']):11.2f}x {int(r['tracked']):4d}/{int(r['frames'])} "
+          f"{float(r['median_ratio']):7.2f}x {float(r['p99_ratio']):11.2f}x {int(r['tracked']):4d}/{int(r['frames'])} {int(r['full_searches']):4d}/{int(r['frames'])} "
           f"{float(r['yaw_rmse_deg']):7.3f}deg {float(r['lateral_rmse_cm']):6.2f}cm {float(r['mean_rel_improved']):7.3f}")
 PY
 for extra in "$ROOT"/scripts/bench_*.sh; do

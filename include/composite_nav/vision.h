@@ -120,6 +120,13 @@ struct VisionResult {
   bool tracked = false;
   /// Chosen edges (0-2) moved onto the full-resolution ROI after a decimated search.
   int refined_edges = 0;
+  /// Edge pairing found a pair that is parallel on the floor within max_edge_parallelism_deg
+  /// and of a plausible width (within width_tolerance of expected_width when that is set);
+  /// false: no such pair, the extreme pair was kept (or pairing is off).
+  bool pair_consistent = false;
+  /// The decimated search (decimation > 1) gave no consistent pair and the whole ROI was
+  /// searched again at full resolution on the same frame: the result is that search's.
+  bool full_search = false;
   VisionTimings timings;
 };
 
@@ -174,7 +181,11 @@ class VisionPipeline {
    *   sees only the edge pixels within that distance of the two edges; when that gives no
    *   valid result, the whole ROI is searched on the same frame (band_search, tracked).
    *   The track is forgotten on an invalid frame, setParams, setCamera, setHomography and
-   *   resetTracking.
+   *   resetTracking. With edge_pairing, a band result counts only with a consistent pair
+   *   (pair_consistent).
+   * - Full-resolution fallback: when the decimated search (decimation > 1, with edge pairing)
+   *   ends without a consistent pair, the whole ROI is searched again at full resolution on
+   *   the same frame, as with both levers off (full_search); its result is the frame's.
    */
   VisionResult process(const cv::Mat& image);
 
@@ -197,7 +208,7 @@ class VisionPipeline {
   cv::Mat undist_map1_, undist_map2_;
   // Hough, edge selection, floor geometry and reliability on one edge map (the search map's
   // size) of the ROI `roi` (full-resolution grey); fills `out` from the segments on.
-  void analyse(const cv::Mat& edge_map, const cv::Mat& roi, VisionResult* out);
+  void analyse(const cv::Mat& edge_map, const cv::Mat& roi, int dec, VisionResult* out);
 
   // Scratch buffers reused across frames (no allocation per frame after the first).
   cv::Mat gray_, rectified_, sat_, small_, roi_gamma_, blurred_, edges_, edges_band_, bev_;

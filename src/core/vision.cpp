@@ -380,40 +380,50 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   }
   r.timings.preprocess += msSince(t0);
 
-  // --- Adaptive gamma (eq. 3-4) ----------------------------------------------------
-  t0 = Clock::now();
+  // --- Adaptive gamma (eq. 3-4) and Canny on the search map (`map`, decimated `d` times)
   r.gamma = P.gamma_enabled ? adaptiveGamma(r.roi_mean, P.gamma_min, P.gamma_max) : 1.0;
-  if (P.gamma_enabled) {
-    if (lut_.empty() || r.gamma != lut_gamma_) {
-      lut_ = gammaLut(r.gamma);
-      lut_gamma_ = r.gamma;
+  auto gammaAndCanny = [&](const cv::Mat& map, int d) {
+    auto t = Clock::now();
+    if (P.gamma_enabled) {
+      if (lut_.empty() || r.gamma != lut_gamma_) {
+        lut_ = gammaLut(r.gamma);
+        lut_gamma_ = r.gamma;
+      }
+      cv::LUT(map, lut_, roi_gamma_);
+    } else {
+      map.copyTo(roi_gamma_);
     }
-    cv::LUT(search, lut_, roi_gamma_);
-  } else {
-    search.copyTo(roi_gamma_);
-  }
-  r.timings.gamma = msSince(t0);
-
-  // --- Canny -----------------------------------------------------------------------
-  t0 = Clock::now();
-  // The blur's scale shrinks with the image (the area mean already smooths over d px).
-  int kernel = P.blur_kernel > 1 ? P.blur_kernel / dec : 0;
-  if (kernel > 1 && kernel % 2 == 0) ++kernel;
-  if (kernel > 1) cv::GaussianBlur(roi_gamma_, blurred_, cv::Size(kernel, kernel), 0);
-  // Canny's thresholds are grey-level gradients per pixel. A shrunk pixel is d px wide, so
-  // the same slope across the image gives d times the gradient there: soft features (a
-  // puddle's reflection on a wet floor) that stay below the thresholds at full resolution
-  // crossed them at half resolution and became long steep segments that were paired as an
-  // edge (simulator frames: lateral offset 50 cm off on 27 of 120 waterlogged frames,
-  // doc/VISION.md). Scaling the thresholds by d keeps the slopes that pass what they are at
-  // full resolution.
-  cv::Canny(kernel > 1 ? blurred_ : roi_gamma_, edges_, P.canny_low * dec, P.canny_high * dec);
-  r.timings.canny = msSince(t0);
+    r.timings.gamma += msSince(t);
+    t = Clock::now();
+    // The blur's scale shrinks with the image (the area mean already smooths over d px).
+    int kernel = P.blur_kernel > 1 ? P.blur_kernel / d : 0;
+    if (kernel > 1 && kernel % 2 == 0) ++kernel;
+    if (kernel > 1) cv::GaussianBlur(roi_gamma_, blurred_, cv::Size(kernel, kernel), 0);
+    // Canny's thresholds are grey-level gradients per pixel. A shrunk pixel is d px wide, so
+    // the same slope across the image gives d times the gradient there: soft features (a
+    // puddle's reflection on a wet floor) that stay below the thresholds at full resolution
+    // crossed them at half resolution and became long steep segments that were paired as an
+    // edge (simulator frames: lateral offset 50 cm off on 27 of 120 waterlogged frames,
+    // doc/VISION.md). Scaling the thresholds by d keeps the slopes that pass what they are at
+    // full resolution.
+    cv::Canny(kernel > 1 ? blurred_ : roi_gamma_, edges_, P.canny_low * d, P.canny_high * d);
+    r.timings.canny += msSince(t);
+  };
+  gammaAndCanny(search, dec);
 
   // --- Hough, edges, geometry, reliability: first in the bands of the last frame's edges
   const bool band = P.track_band_px > 0 && have_track_;
-  VisionResult full_start;
-  if (band) full_start = r;
+  // What every search starts from (a search that is not kept is undone to this, its time kept).
+  const VisionResult start = r;
+  auto restart = [&]() {
+    const VisionTimings spent = r.timings;
+    const bool was_band = r.band_search;
+    r = start;
+    r.band_search = was_band;
+    r.timings = spent;
+  };
+  // With edge pairing, a result is good when its pair passed the pairing's test; without, when valid.
+  auto good = [&]() { return r.valid && (!P.edge_pairing || r.pair_consistent); };
   if (band) {
     t0 = Clock::now();
     // Last frame's edges (full image px) -> search-map px; the band keeps the pixels within
@@ -437,19 +447,26 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
     }
     r.band_search = true;
     r.timings.hough += msSince(t0);
-    analyse(edges_band_, roi, &r);
-    r.tracked = r.valid;
+    analyse(edges_band_, roi, dec, &r);
+    r.tracked = good();
   }
-  if (!r.valid) {
+  if (!r.tracked) {
     // First frame, lever off, or a miss in the bands (the edges moved further than the band,
-    // or the band held no valid pair): the whole ROI, as if there were no track.
-    if (band) {
-      const VisionTimings spent = r.timings;
-      r = full_start;
-      r.band_search = true;
-      r.timings = spent;
-    }
-    analyse(edges_, roi, &r);
+    // or the band held no consistent pair): the whole ROI, as if there were no track.
+    if (band) restart();
+    analyse(edges_, roi, dec, &r);
+  }
+  if (dec > 1 && !good()) {
+    // The decimated search found no consistent pair (or nothing valid): the full-resolution
+    // search on the same frame, i.e. exactly what the levers-off pipeline does. The shrunk
+    // map loses what the full-resolution one keeps: a low-contrast edge whose slope the
+    // area mean flattens below the scaled thresholds, and at an aisle's end the pair that
+    // the extra hypotheses per side (a stripe aliased from the mesh) push out (open-loop
+    // strong light: 7 of 990 frames paired 12-13 deg off, rated 0).
+    restart();
+    r.full_search = true;
+    gammaAndCanny(roi, 1);
+    analyse(edges_, roi, 1, &r);
   }
   have_track_ = r.valid;
   if (r.valid) track_ = {r.left_edge, r.right_edge};
@@ -457,10 +474,9 @@ VisionResult VisionPipeline::process(const cv::Mat& image) {
   return r;
 }
 
-void VisionPipeline::analyse(const cv::Mat& edge_map, const cv::Mat& roi, VisionResult* out) {
+void VisionPipeline::analyse(const cv::Mat& edge_map, const cv::Mat& roi, int dec, VisionResult* out) {
   const VisionParams& P = params_;
   VisionResult& r = *out;
-  const int dec = P.decimation;
   const int cols = camera_.width;
   auto t0 = Clock::now();
   // On the decimated map the votes, lengths and gaps scale down with the pixel count.
@@ -529,7 +545,7 @@ void VisionPipeline::analyse(const cv::Mat& edge_map, const cv::Mat& roi, Vision
   };
   const std::vector<EdgeFit> hl = hypotheses(left), hr = hypotheses(right);
   EdgeFit fl = hl.empty() ? EdgeFit{} : hl[0], fr = hr.empty() ? EdgeFit{} : hr[0];
-  if (P.edge_pairing && hl.size() + hr.size() > 2) {
+  if (P.edge_pairing && !hl.empty() && !hr.empty()) {
     // Beyond the paper: a floor stain or a puddle's rim can be steeper than the real
     // boundary. The two true edges are parallel on the floor and a plausible width
     // apart, so take the most extreme pair that is; if no pair is, keep the paper's
@@ -557,6 +573,7 @@ void VisionPipeline::analyse(const cv::Mat& edge_map, const cv::Mat& roi, Vision
         }
       }
     }
+    r.pair_consistent = best != std::numeric_limits<int>::max();
   }
   if (dec > 1) {
     // The decimated search located the chosen edges to about d full-resolution px: put each

@@ -137,6 +137,8 @@ PYBIND11_MODULE(_core, m) {
       .def_readonly("band_search", &VisionResult::band_search)
       .def_readonly("tracked", &VisionResult::tracked)
       .def_readonly("refined_edges", &VisionResult::refined_edges)
+      .def_readonly("pair_consistent", &VisionResult::pair_consistent)
+      .def_readonly("full_search", &VisionResult::full_search)
       .def_readonly("has_left_edge", &VisionResult::has_left_edge)
       .def_readonly("has_right_edge", &VisionResult::has_right_edge)
       .def_readonly("timings", &VisionResult::timings)

@@ -126,7 +126,7 @@ int compare(int n, const std::vector<std::string>& dirs, const std::string& only
     }
     sets.push_back(std::move(s));
   }
-  std::printf("set,config,frames,median_ms,p99_ms,median_ratio,p99_ratio,valid,tracked,fallbacks,"
+  std::printf("set,config,frames,median_ms,p99_ms,median_ratio,p99_ratio,valid,tracked,fallbacks,full_searches,"
               "yaw_rmse_deg,lateral_rmse_cm,dyaw_vs_off_deg,dlat_vs_off_cm,mean_rel_improved,mean_rel_paper,"
               "canny_ms,hough_ms\n");
   for (const FrameSet& fs : sets) {
@@ -181,7 +181,7 @@ int compare(int n, const std::vector<std::string>& dirs, const std::string& only
     };
     const double off_med = stat(1, 0.5, &VisionTimings::total), off_p99 = stat(1, 0.99, &VisionTimings::total);
     for (int k = 0; k < K; ++k) {
-      int valid = 0, tracked = 0, fallbacks = 0;
+      int valid = 0, tracked = 0, fallbacks = 0, full_searches = 0;
       std::vector<double> ey, el, dy, dl;
       double rel_i = 0, rel_p = 0;
       for (int i = 0; i < n; ++i) {
@@ -190,6 +190,7 @@ int compare(int n, const std::vector<std::string>& dirs, const std::string& only
         const size_t fi = i % fs.frames.size();
         tracked += r.tracked;
         fallbacks += r.band_search && !r.tracked;
+        full_searches += r.full_search;
         rel_i += r.reliability_improved;
         rel_p += r.reliability_paper;
         if (!r.valid) continue;
@@ -202,8 +203,8 @@ int compare(int n, const std::vector<std::string>& dirs, const std::string& only
         }
       }
       const double med = stat(k, 0.5, &VisionTimings::total), p99 = stat(k, 0.99, &VisionTimings::total);
-      std::printf("%s,%s,%d,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%.3f,%.2f,%.3f,%.2f,%.3f,%.3f,%.4f,%.4f\n", fs.name.c_str(),
-                  names[k], n, med, p99, off_med / med, off_p99 / p99, valid, tracked, fallbacks, rms(ey), rms(el),
+      std::printf("%s,%s,%d,%.4f,%.4f,%.2f,%.2f,%d,%d,%d,%d,%.3f,%.2f,%.3f,%.2f,%.3f,%.3f,%.4f,%.4f\n", fs.name.c_str(),
+                  names[k], n, med, p99, off_med / med, off_p99 / p99, valid, tracked, fallbacks, full_searches, rms(ey), rms(el),
                   rms(dy), rms(dl), rel_i / n, rel_p / n, stat(k, 0.5, &VisionTimings::canny),
                   stat(k, 0.5, &VisionTimings::hough));
     }

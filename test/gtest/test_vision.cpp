@@ -804,29 +804,30 @@ TEST(VisionLevers, DecimatedSearchIsNotFooledByAnAliasedCageMesh) {
       EXPECT_LT(edgeGap(rf.right_edge, tr), 6.0);
       EXPECT_NEAR(rf.yaw_line / kDeg, pose[1], 0.3);
       EXPECT_EQ(rd.refined_edges, 2);
+      // A frame the decimated search reads costs no full-resolution search.
+      EXPECT_FALSE(rd.full_search);
+      EXPECT_TRUE(rd.pair_consistent);
       EXPECT_LT(edgeGap(rd.left_edge, tl), 2.0);
       EXPECT_LT(edgeGap(rd.right_edge, tr), 2.0);
       EXPECT_NEAR(rd.yaw_line / kDeg, pose[1], 0.3);
     }
 }
 
-// Disabled: not met by the shipped decimated search (a known limitation, doc/VISION.md).
-TEST(VisionLevers, DISABLED_DecimatedSearchKeepsLowContrastEdgesTheFullSearchFinds) {
+TEST(VisionLevers, DecimatedSearchKeepsLowContrastEdgesTheFullSearchFinds) {
   // Sharp floor/cage boundaries of low contrast (floor 170, cage 100-108 grey levels: a cage
   // face lit by the sun, a pale floor), gamma off. A step stays a step on a decimated image:
   // its gradient there is no larger than at full resolution, while the Canny thresholds are
   // d times larger there (against soft reflections, the test above). On these renders the
-  // full search finds both edges down to 62 levels of contrast, the decimated search
-  // neither edge below about 70 (no_edges or no_left_edge). The test asks the decimated
-  // search to find every boundary the full search finds, within 2 px of the truth. A Canny
-  // at full resolution pooled onto the decimated map for Hough passes it, but over the house
-  // family it gave a larger fused error than this search in every kind (doc/VISION.md).
+  // full search finds both edges down to 62 levels of contrast, the decimated search alone
+  // neither edge below about 70 (no_edges or no_left_edge). The pipeline with decimation
+  // must still find every boundary the full search finds, within 2 px of the truth: the
+  // decimated search's miss sends the frame to the full-resolution search (full_search).
   CameraModel cam;
   VisionParams full = leversOff();
   full.gamma_enabled = false;
   VisionParams fast = full;
   fast.decimation = 2;
-  int k = 0;
+  int k = 0, full_searches = 0;
   for (int cage : {100, 104, 108})
     for (double robot_y : {-0.15, 0.1}) {
       SyntheticAisle a;
@@ -838,9 +839,13 @@ TEST(VisionLevers, DISABLED_DecimatedSearchKeepsLowContrastEdgesTheFullSearchFin
       SCOPED_TRACE("cage grey " + std::to_string(cage) + " y " + std::to_string(robot_y));
       ASSERT_TRUE(rf.valid) << rf.reason;
       ASSERT_TRUE(rd.valid) << rd.reason;
+      EXPECT_TRUE(rd.pair_consistent);
+      full_searches += rd.full_search;
       EXPECT_LT(edgeGap(rd.left_edge, trueEdge(cam, a, true)), 2.0);
       EXPECT_LT(edgeGap(rd.right_edge, trueEdge(cam, a, false)), 2.0);
     }
+  // The decimated search alone reads the 70-level boundary (cage 100) but not the fainter ones.
+  EXPECT_GE(full_searches, 4);
 }
 
 TEST(VisionLevers, DecimatedSearchIgnoresSlopesTheFullSearchIgnores) {
