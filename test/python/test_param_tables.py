@@ -22,7 +22,7 @@ from composite_nav.cfg import FusionConfig, LocalizerConfig, VisionConfig  # noq
 COMPONENTS = {
     "navigation.def": (FusionConfig, "NavigationParams", "Fusion.cfg", {"wrapper_mode", "control_rate", "step_on_input", "max_odom_rate"}),
     "vision.def": (VisionConfig, "VisionParams", "Vision.cfg",
-                   {"cam_x", "cam_y", "cam_z", "cam_pitch", "cam_roll", "use_mounting"}),
+                   {"cam_x", "cam_y", "cam_z", "cam_pitch", "cam_roll", "use_mounting", "follow_route"}),
     "localizer.def": (LocalizerConfig, "LocalizerParams", "Localizer.cfg", set()),
 }
 TABLES = sorted(COMPONENTS)
@@ -104,6 +104,7 @@ def test_vision_mounting_defaults_equal_the_camera_model():
     for n in ("cam_x", "cam_y", "cam_z", "cam_pitch", "cam_roll"):
         assert VisionConfig.defaults[n] == pytest.approx(getattr(cam, n)), n
     assert VisionConfig.defaults["use_mounting"] is True
+    assert VisionConfig.defaults["follow_route"] is True
 
 
 # ------------------------------------------------------------------ the bound struct
