@@ -33,6 +33,17 @@ RouteLeg aisle(double length = 20.0, NavLine line = NavLine::Left) {
   return l;
 }
 
+// The aisle back along y = 3 (x 8 -> 0) on its right line, after aisle(8) and a transit.
+RouteLeg returnAisle(double width) {
+  RouteLeg l = aisle(8, NavLine::Right);
+  l.x0 = 8;
+  l.y0 = 3.0;
+  l.x1 = 0;
+  l.y1 = 3.0;
+  l.width = width;
+  return l;
+}
+
 RouteLeg transit(double x0, double y0, double x1, double y1) {
   RouteLeg l;
   l.kind = RouteLeg::Kind::Transit;
@@ -767,14 +778,7 @@ TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
   NavigationParams p;
   RouteLeg a1 = aisle(8);
   a1.stops = {{4.0, 2.0}};
-  RouteLeg a2;
-  a2.x0 = 8;
-  a2.y0 = 3.0;
-  a2.x1 = 0;
-  a2.y1 = 3.0;
-  a2.width = 1.2;
-  a2.line = NavLine::Right;
-  Navigator nav(p, {a1, transit(8, 0.2, 8, 3.2), a2});
+  Navigator nav(p, {a1, transit(8, 0.2, 8, 3.2), returnAisle(1.2)});
   Robot r;
   r.y = 0.2;
   const double dt = 0.05;
@@ -809,14 +813,7 @@ TEST(Navigation, DwellsAtMonitoringPointsAndFollowsTheRoute) {
 TEST(Navigation, AisleAheadIsTheCurrentAisleOrTheOneTheTransitLeadsTo) {
   NavigationParams p;
   RouteLeg a1 = aisle(8);
-  RouteLeg a2;
-  a2.x0 = 8;
-  a2.y0 = 3.0;
-  a2.x1 = 0;
-  a2.y1 = 3.0;
-  a2.width = 1.6;
-  a2.line = NavLine::Right;
-  Navigator nav(p, {a1, transit(8, 0.2, 8, 3.2), a2});
+  Navigator nav(p, {a1, transit(8, 0.2, 8, 3.2), returnAisle(1.6)});
   Robot r;
   r.y = 0.2;
   const double dt = 0.05;
