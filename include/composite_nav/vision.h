@@ -183,9 +183,10 @@ class VisionPipeline {
    *   The track is forgotten on an invalid frame, setParams, setCamera, setHomography and
    *   resetTracking. With edge_pairing, a band result counts only with a consistent pair
    *   (pair_consistent).
-   * - Full-resolution fallback: when the decimated search (decimation > 1, with edge pairing)
-   *   ends without a consistent pair, the whole ROI is searched again at full resolution on
-   *   the same frame, as with both levers off (full_search); its result is the frame's.
+   * - Full-resolution fallback: when the decimated search (decimation > 1) ends without a
+   *   valid result or, with edge pairing, without a consistent pair, the whole ROI is searched
+   *   again at full resolution on the same frame, as with both levers off (full_search); its
+   *   result is the frame's.
    */
   VisionResult process(const cv::Mat& image);
 

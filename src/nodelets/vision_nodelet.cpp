@@ -16,7 +16,6 @@
 #include <ros/ros.h>
 #include <sensor_msgs/image_encodings.h>
 
-#include <cmath>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -108,28 +107,27 @@ class VisionNodelet : public nodelet::Nodelet {
   void onAisleAhead(const AisleAheadConstPtr& msg) {
     std::lock_guard<std::mutex> lock(mutex_);
     rosNow();
-    // A width the vision cannot pair for is refused, not clamped: the width in force stays.
-    ros_conv::InputProblem problem;
-    if (!std::isfinite(msg->width) || msg->width <= 0.0 || msg->width > 5.0)
-      problem = {"width out of range", "width " + std::to_string(msg->width) + " m, expected (0, 5]"};
-    else if (msg->nav_line != AisleObservation::LINE_LEFT && msg->nav_line != AisleObservation::LINE_RIGHT)
-      problem = {"unknown nav_line", "nav_line " + std::to_string(msg->nav_line)};
-    if (!problem.ok()) {
+    auto refuse = [&](const ros_conv::InputProblem& problem) {
       drop("aisle_ahead", aisle_sub_.getTopic(), problem);
       ++dropped_;
-      return;
+    };
+    if (msg->nav_line != AisleObservation::LINE_LEFT && msg->nav_line != AisleObservation::LINE_RIGHT)
+      return refuse({"unknown nav_line", "nav_line " + std::to_string(msg->nav_line)});
+    const NavLine line = msg->nav_line == AisleObservation::LINE_LEFT ? NavLine::Left : NavLine::Right;
+    // A width the vision cannot pair for is refused, not clamped: the width in force stays.
+    // The range is visionParamsForAisle's (expected_width's, vision.def); config_ is valid, so
+    // only the width can make it throw.
+    VisionParams p;
+    try {
+      p = visionParamsForAisle(paramsFromConfig(config_), msg->width, line);
+    } catch (const std::exception& e) {
+      return refuse({"width out of range", e.what()});
     }
     have_aisle_ = true;
     aisle_width_ = msg->width;
-    aisle_line_ = msg->nav_line == AisleObservation::LINE_LEFT ? NavLine::Left : NavLine::Right;
+    aisle_line_ = line;
     ++aisles_;
-    if (!config_.follow_route) return;
-    try {
-      pipeline_->setParams(effectiveParams(config_));
-    } catch (const std::exception& e) {
-      drop("aisle_ahead", aisle_sub_.getTopic(), {"refused by the vision parameters", e.what()});
-      ++dropped_;
-    }
+    if (config_.follow_route) pipeline_->setParams(p);
   }
 
   void onReconfigure(VisionConfig& config, uint32_t /*level*/) {
